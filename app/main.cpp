@@ -1,0 +1,114 @@
+// kneecosim: the front door. `kneecosim run SCENARIO ...` runs a scenario (co-simulation over
+// DDS or in one process, or the monolithic reference); `kneecosim figures` draws the paper's
+// analytic figures.
+
+#include <fmt/format.h>
+
+#include <CLI/CLI.hpp>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "app/analytic_figures.h"
+#include "config/scenario_loader.h"
+#include "model/errors.h"
+#include "orchestrator/output.h"
+#include "orchestrator/run_recorder.h"
+#include "orchestrator/sweep.h"
+
+namespace fs = std::filesystem;
+using namespace kneecosim;
+
+namespace {
+
+struct RunOptions {
+  std::string scenario_file;
+  std::vector<std::string> overrides;
+  std::string out;
+  std::string transport = "inproc";
+  std::string mode = "cosim";
+  int domain = 0;
+  bool no_plots = false;
+};
+
+int Run(const RunOptions& options) {
+  // Everything is validated before anything is created.
+  const Scenario scenario = LoadScenario(options.scenario_file, options.overrides);
+  RunDescription description;
+  description.scenario = scenario;
+  description.scenario_file = options.scenario_file;
+  description.mode = options.mode;
+  description.transport = options.mode == "monolithic" ? "none" : options.transport;
+  description.make_plots = !options.no_plots;
+  const auto make_stepper = [&](const Scenario& point) {
+    return options.mode == "monolithic" ? MonolithicStepper(point) : InProcessStepper(point);
+  };
+  const fs::path folder = CreateOutputFolder(options.out, scenario.name);
+  if (scenario.sweep) return RunSweep(description, folder, make_stepper) ? 0 : 1;
+  return RecordRun(description, folder, make_stepper(scenario)).completed ? 0 : 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "kneecosim: distributed co-simulation of the knee extension-flexion cycle in "
+      "bicycle riding (left leg, right leg and crank over Fast DDS)"};
+  app.require_subcommand(1);
+
+  RunOptions run_options;
+  CLI::App* run =
+      app.add_subcommand("run", "Run a scenario and write trajectory.csv, run.json and plots");
+  run->add_option("scenario", run_options.scenario_file,
+                  "Scenario TOML file, e.g. scenarios/paper.toml")
+      ->required();
+  run->add_option("--set", run_options.overrides,
+                  "Override a scenario key, table.key=value (repeatable), e.g. --set model.x=4")
+      ->allow_extra_args(false);
+  run->add_option("--out", run_options.out,
+                  "Output folder (must not exist); default: a new folder runs/<scenario>-<time>");
+  run->add_option("--transport", run_options.transport, "inproc: all participants in this process")
+      ->check(CLI::IsMember({"inproc"}));
+  run->add_option("--mode", run_options.mode,
+                  "cosim: participants coupled every macro step; monolithic: one CVODE solve of "
+                  "the whole system (the reference)")
+      ->check(CLI::IsMember({"cosim", "monolithic"}));
+  run->add_option("--domain", run_options.domain, "DDS domain id")->check(CLI::Range(0, 232));
+  run->add_flag("--no-plots", run_options.no_plots, "Skip the PNG plots");
+
+  std::string figures_out;
+  double figures_t_end = 10.0, figures_x_max = 10.0;
+  int figures_points = 121;
+  CLI::App* figures = app.add_subcommand(
+      "figures", "Draw the paper's analytic Figs. 2-4 (kink, soliton, kink-soliton)");
+  figures->add_option("--out", figures_out, "Output folder (must not exist)")->required();
+  figures->add_option("--t-end", figures_t_end, "Time span in s")->check(CLI::PositiveNumber);
+  figures->add_option("--x-max", figures_x_max, "Muscle length change span")
+      ->check(CLI::PositiveNumber);
+  figures->add_option("--points", figures_points, "Grid points per axis")
+      ->check(CLI::Range(2, 1000));
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& error) {
+    const int status = app.exit(error);
+    return status == 0 ? 0 : 2;
+  }
+  try {
+    if (run->parsed()) return Run(run_options);
+    if (figures->parsed()) {
+      const fs::path folder = CreateOutputFolder(figures_out, "figures");
+      const bool plotted = WriteAnalyticFigures(model::TorqueDriveParams{}, folder, figures_t_end,
+                                                figures_x_max, figures_points);
+      fmt::print("figures: {}\n", folder.string());
+      return plotted ? 0 : 1;
+    }
+  } catch (const ConfigError& error) {
+    fmt::print(stderr, "kneecosim: {}\n", error.what());
+    return 2;
+  } catch (const std::exception& error) {
+    fmt::print(stderr, "kneecosim: {}\n", error.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,2 @@
+add_library(kneecosim_crank crank_participant.cpp)
+target_link_libraries(kneecosim_crank PUBLIC kneecosim_runtime)

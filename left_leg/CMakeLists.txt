@@ -1,0 +1,2 @@
+add_library(kneecosim_left_leg left_leg.cpp)
+target_link_libraries(kneecosim_left_leg PUBLIC kneecosim_runtime)

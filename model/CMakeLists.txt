@@ -1,0 +1,5 @@
+add_library(kneecosim_model torque_drive.cpp crank.cpp cvode_integrator.cpp)
+target_include_directories(kneecosim_model PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(kneecosim_model
+  PUBLIC SUNDIALS::cvode SUNDIALS::nvecserial
+  PRIVATE Eigen3::Eigen SUNDIALS::sunnonlinsolfixedpoint)

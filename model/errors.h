@@ -1,0 +1,41 @@
+#pragma once
+/// @file
+/// The one exception hierarchy of kneecosim. Mains catch `Error` and map the kind to an exit code:
+/// ConfigError -> 2 (bad input), everything else -> 1.
+
+#include <stdexcept>
+#include <string>
+
+namespace kneecosim {
+
+/// Base of every error kneecosim throws on purpose.
+class Error : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Bad input: scenario file, key, value or command-line option. Exit status 2.
+class ConfigError : public Error {
+ public:
+  using Error::Error;
+};
+
+/// A SUNDIALS call failed; the message names the call and its flag.
+class SolverError : public Error {
+ public:
+  using Error::Error;
+};
+
+/// A state became NaN or infinite.
+class NumericalError : public Error {
+ public:
+  using Error::Error;
+};
+
+/// The co-simulation protocol was broken: a participant missing, late, duplicated or foreign.
+class ProtocolError : public Error {
+ public:
+  using Error::Error;
+};
+
+}  // namespace kneecosim

@@ -1,0 +1,61 @@
+#pragma once
+/// @file
+/// The output folder of a run: trajectory.csv, run.json and the plots. Nothing is ever written
+/// over an earlier run: the folder is created exclusively, files are written under a temporary
+/// name and renamed once complete, so a crash never leaves a truncated file looking complete.
+
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "runtime/trajectory.h"
+
+namespace kneecosim {
+
+/// Creates `requested` (which must not exist; ConfigError otherwise), or, if empty, a new
+/// timestamped folder runs/<name>-<UTC time> under the current directory.
+std::filesystem::path CreateOutputFolder(const std::filesystem::path& requested,
+                                         const std::string& name);
+
+/// Writes trajectory.csv.partial row by row; Commit() renames it to trajectory.csv.
+class TrajectoryWriter {
+ public:
+  explicit TrajectoryWriter(const std::filesystem::path& folder);
+  void Write(const TrajectoryRow& row);
+  /// Flushes and renames; returns the final path.
+  std::filesystem::path Commit();
+  /// Flushes what was written (kept as trajectory.csv.partial: an aborted run).
+  std::filesystem::path Abandon();
+  std::int64_t rows() const { return rows_; }
+
+ private:
+  std::filesystem::path folder_;
+  std::ofstream out_;
+  std::string buffer_;
+  std::int64_t rows_ = 0;
+};
+
+/// Writes `json` to folder/run.json via a temporary file and rename.
+void WriteRunJson(const std::filesystem::path& folder, const nlohmann::ordered_json& json);
+
+/// Reads a trajectory.csv written by TrajectoryWriter.
+std::vector<TrajectoryRow> ReadTrajectory(const std::filesystem::path& csv);
+
+/// The interpreter and script that draw the plots (Debian python3 + matplotlib).
+struct PlotCommand {
+  std::vector<std::string> arguments;  ///< after `python3 kneecosim_plot.py`
+};
+/// Runs the plot script; returns false (after printing why) if it failed: a plot is never worth
+/// losing a run for.
+bool RunPlotScript(const PlotCommand& command);
+
+/// Host name of this machine.
+std::string HostName();
+
+/// UTC time as 2026-12-13T12:00:00Z.
+std::string UtcTimestamp();
+
+}  // namespace kneecosim

@@ -1,0 +1,153 @@
+#include "orchestrator/run_recorder.h"
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <map>
+
+#include "config/scenario_loader.h"
+#include "model/errors.h"
+#include "orchestrator/output.h"
+#include "orchestrator/participants.h"
+#include "orchestrator/progress.h"
+#include "runtime/monolithic.h"
+
+namespace kneecosim {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+nlohmann::ordered_json LocalParticipants() {
+  nlohmann::ordered_json participants = nlohmann::ordered_json::array();
+  for (const Role role : kAllRoles) {
+    participants.push_back({{"role", RoleName(role)}, {"host", HostName()}, {"pid", getpid()}});
+  }
+  return participants;
+}
+
+/// The rows at t = 1, 2, 5, 10 s (those within the run), for the summary on stdout.
+void PrintSummary(const Scenario& scenario, const std::map<std::int64_t, TrajectoryRow>& marks) {
+  if (marks.empty()) return;
+  fmt::print("{:>6}  {:>12}  {:>12}  {:>12}  {:>12}\n", "t (s)", "left q", "left q'", "right q",
+             "right q'");
+  for (const auto& [step, row] : marks) {
+    fmt::print("{:>6.2f}  {:>12.8f}  {:>12.8f}  {:>12.8f}  {:>12.8f}\n", row.t_s, row.left_q,
+               row.left_qdot, row.right_q, row.right_qdot);
+  }
+  (void)scenario;
+}
+
+}  // namespace
+
+RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
+                      const Stepper& stepper) {
+  const Scenario& scenario = description.scenario;
+  RecordedRun result;
+  const auto started = std::chrono::steady_clock::now();
+  nlohmann::ordered_json json;
+  json["kneecosim_version"] = KNEECOSIM_VERSION;
+  json["scenario"] = scenario.name;
+  json["scenario_file"] = description.scenario_file.string();
+  json["scenario_hash"] = ScenarioHash(scenario);
+  json["mode"] = description.mode;
+  json["transport"] = description.transport;
+  if (!description.run_id.empty()) json["run_id"] = description.run_id;
+  json["started_at"] = UtcTimestamp();
+
+  TrajectoryWriter writer(folder);
+  std::map<std::int64_t, TrajectoryRow> marks;
+  std::map<std::int64_t, bool> wanted;
+  for (const double t : {1.0, 2.0, 5.0, 10.0}) {
+    const auto step = static_cast<std::int64_t>(std::llround(t / scenario.cosim.step_s));
+    if (step <= scenario.StepCount()) wanted[step] = true;
+  }
+  const RowSink sink = [&](std::int64_t step, const TrajectoryRow& row) {
+    writer.Write(row);
+    if (wanted.contains(step)) marks[step] = row;
+  };
+  ProgressLine progress_line(scenario.name, scenario.StepCount(), scenario.cosim.step_s);
+  const ProgressCallback progress = [&](std::int64_t steps) { progress_line.Update(steps); };
+
+  nlohmann::ordered_json participants = LocalParticipants();
+  nlohmann::ordered_json extra = nlohmann::ordered_json::object();
+  try {
+    result.stats = stepper(sink, progress, participants, extra);
+    progress_line.Finish();
+    result.trajectory = writer.Commit();
+    result.trajectory_sha256 = Sha256OfFile(result.trajectory);
+    result.completed = true;
+  } catch (const std::exception& error) {
+    progress_line.Finish();
+    result.error = error.what();
+    result.trajectory = writer.Abandon();
+  }
+  const std::chrono::duration<double> wall = std::chrono::steady_clock::now() - started;
+
+  json["steps"] = result.completed ? result.stats.steps : writer.rows() > 0 ? writer.rows() - 1 : 0;
+  json["rows"] = writer.rows();
+  json["wall_time_s"] = wall.count();
+  json["loop_wall_time_s"] = result.stats.loop_wall_time_s;
+  json["steps_per_second"] = result.stats.StepsPerSecond();
+  json["participants"] = participants;
+  json["trajectory"] = result.trajectory.filename().string();
+  json["trajectory_sha256"] =
+      result.completed ? result.trajectory_sha256 : Sha256OfFile(result.trajectory);
+  json["status"] = result.completed ? "completed" : "aborted";
+  if (!result.completed) json["reason"] = result.error;
+  for (auto& [key, value] : extra.items()) json[key] = value;
+  json["parameters"] = nlohmann::ordered_json::parse(ScenarioToJson(scenario));
+
+  if (result.completed && description.make_plots) {
+    PlotCommand plot;
+    plot.arguments = {
+        "single",
+        "--csv",
+        result.trajectory.string(),
+        "--out",
+        (folder / "trajectory.png").string(),
+        "--title",
+        fmt::format("{} ({}, {})", scenario.name, description.mode, description.transport)};
+    if (scenario.crank.cleat_stiffness != 0.0 || scenario.crank.cleat_damping != 0.0) {
+      plot.arguments.push_back("--crank");
+    }
+    if (RunPlotScript(plot)) json["plots"] = {"trajectory.png"};
+  }
+  WriteRunJson(folder, json);
+
+  if (!description.quiet) {
+    if (result.completed) {
+      PrintSummary(scenario, marks);
+      fmt::print("{}: {} steps in {:.3f} s ({:.0f} steps/s)\n", scenario.name, result.stats.steps,
+                 result.stats.loop_wall_time_s, result.stats.StepsPerSecond());
+      fmt::print("trajectory: {}\nrun record: {}\n", result.trajectory.string(),
+                 (folder / "run.json").string());
+      if (json.contains("plots"))
+        fmt::print("plot:       {}\n", (folder / "trajectory.png").string());
+    } else {
+      fmt::print(stderr, "kneecosim: run aborted: {}\npartial output kept in {}\n", result.error,
+                 folder.string());
+    }
+  }
+  return result;
+}
+
+Stepper InProcessStepper(const Scenario& scenario) {
+  return [scenario](const RowSink& sink, const ProgressCallback& progress, nlohmann::ordered_json&,
+                    nlohmann::ordered_json&) {
+    return RunInProcessCosim(scenario, MakeParticipants(scenario), sink, progress);
+  };
+}
+
+Stepper MonolithicStepper(const Scenario& scenario) {
+  return [scenario](const RowSink& sink, const ProgressCallback& progress,
+                    nlohmann::ordered_json& participants, nlohmann::ordered_json&) {
+    participants = nlohmann::ordered_json::array(
+        {{{"role", "monolithic"}, {"host", HostName()}, {"pid", getpid()}}});
+    return RunMonolithic(scenario, sink, progress);
+  };
+}
+
+}  // namespace kneecosim

@@ -1,0 +1,2 @@
+add_library(kneecosim_right_leg right_leg.cpp)
+target_link_libraries(kneecosim_right_leg PUBLIC kneecosim_runtime)

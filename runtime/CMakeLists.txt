@@ -1,0 +1,4 @@
+add_library(kneecosim_runtime
+  messages.cpp input_store.cpp participant.cpp participant_runner.cpp scenario.cpp trajectory.cpp
+  lockstep.cpp monolithic.cpp)
+target_link_libraries(kneecosim_runtime PUBLIC kneecosim_model PRIVATE fmt::fmt)

@@ -1,0 +1,26 @@
+#include "runtime/participant_runner.h"
+
+#include <algorithm>
+#include <vector>
+
+namespace kneecosim {
+
+void RunParticipant(Participant& participant, ParticipantEndpoint& endpoint,
+                    std::int64_t step_count) {
+  InputStore store;
+  const std::vector<InputKey> initial_keys = participant.InitialInputs();
+  endpoint.AwaitInputs(-1, initial_keys, store);
+  const std::vector<Sample> initial = participant.Initialize(store);
+  endpoint.Publish(initial);
+  for (std::int64_t step = 0; step < step_count; ++step) {
+    const std::vector<InputKey> keys = participant.RequiredInputs(step);
+    endpoint.AwaitInputs(step, keys, store);
+    const std::vector<Sample> outputs = participant.Step(step, store);
+    endpoint.Publish(outputs);
+    const auto oldest = std::min_element(
+        keys.begin(), keys.end(), [](const auto& a, const auto& b) { return a.step < b.step; });
+    if (oldest != keys.end()) store.DiscardBefore(oldest->step);
+  }
+}
+
+}  // namespace kneecosim

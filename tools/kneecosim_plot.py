@@ -1,0 +1,427 @@
+#!/usr/bin/python3
+"""Plots for kneecosim, the knee extension-flexion co-simulation of bicycle riding.
+
+Run with Debian's interpreter (``/usr/bin/python3``), which has matplotlib; the
+plots are drawn with the non-interactive Agg backend, so no display is needed.
+
+Subcommands
+-----------
+single --csv PATH --out PNG [--title TEXT] [--crank]
+    One run, laid out like the paper's Fig. 6: a 2x2 grid with the left knee's
+    angle q(t) and angular velocity q'(t) on the first row and the right knee's
+    on the second.  With --crank a third row shows the crank angle theta(t) and
+    crank speed omega(t).
+
+sweep --out PNG --figure {fig6,fig7,fig8} --key KEY --run VALUE=CSVPATH
+      [--run VALUE=CSVPATH ...] [--title TEXT]
+    An overlay of a parameter sweep, one line per run, labelled "KEY = VALUE"
+    and coloured with the sequential viridis colormap in order of VALUE
+    (numeric order when every VALUE is a number, command-line order otherwise).
+    fig6 (muscle length change x = 1..4) is the 2x2 grid of q and q' of both
+    knees; fig7 (inertia J) and fig8 (friction a) are 1x2 grids of the angular
+    velocity q'(t) of the left and the right knee, as in the paper's Figs. 7-8.
+
+analytic --dir DIR
+    The closed-form muscle excitation fields.  Reads kink.csv, soliton.csv and
+    kink_soliton.csv from DIR (header ``t,x,value``, long format, rows in any
+    order, one row per grid point) and writes fig2_kink_antikink.png,
+    fig3_soliton_antisoliton.png and fig4_kink_soliton.png into DIR: each a
+    pair of 3D surfaces, the field as given (prime mover) on the left and its
+    negative (antagonist) on the right.
+
+Trajectory input is the ``trajectory.csv`` of a kneecosim run, with a header
+line naming at least the columns
+
+    t,left_q,left_qdot,left_torque,right_q,right_qdot,right_torque,crank_theta,crank_omega
+
+(columns are found by name; extra columns are ignored).  Angles are in rad,
+angular rates in rad/s and t in s.
+
+Every PNG is drawn at 150 dpi into a temporary file in its destination folder
+and renamed into place once complete, so a failure never leaves a truncated
+PNG, and nothing else is created.  Bad input (a missing or unreadable file, a
+missing column, a malformed row, no data) makes the script print one line
+
+    kneecosim_plot: <file>: <what is wrong>
+
+on stderr and exit with status 2, before any output is written.  All inputs of
+a subcommand are read and checked before the first plot is drawn.
+"""
+
+import argparse
+import csv
+import os
+import sys
+import tempfile
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+from matplotlib import colormaps  # noqa: E402  (after the backend is chosen)
+from matplotlib.figure import Figure  # noqa: E402
+import mpl_toolkits.mplot3d  # noqa: E402,F401  (registers the "3d" projection)
+import numpy as np  # noqa: E402
+
+PROG = "kneecosim_plot"
+DPI = 150
+EXIT_BAD_INPUT = 2
+SURFACE_T, SURFACE_X = 200, 80  # most facets drawn along t and x of a 3D surface
+
+TRAJECTORY_COLUMNS = (
+    "t",
+    "left_q",
+    "left_qdot",
+    "left_torque",
+    "right_q",
+    "right_qdot",
+    "right_torque",
+    "crank_theta",
+    "crank_omega",
+)
+GRID_COLUMNS = ("t", "x", "value")
+
+LEFT_TITLE = "Left knee (quadriceps extension)"
+RIGHT_TITLE = "Right knee (hamstrings flexion)"
+TIME_LABEL = "t (s)"
+ANGLE_LABEL = r"angle $q$ (rad)"
+VELOCITY_LABEL = r"angular velocity $\dot{q}$ (rad/s)"
+
+# The knee panels of each figure, in row-major order: (column, panel title, y label).
+# fig6 is also the layout of `single`.
+KNEE_PANELS = {
+    "fig6": (
+        ("left_q", LEFT_TITLE, ANGLE_LABEL),
+        ("left_qdot", LEFT_TITLE, VELOCITY_LABEL),
+        ("right_q", RIGHT_TITLE, ANGLE_LABEL),
+        ("right_qdot", RIGHT_TITLE, VELOCITY_LABEL),
+    ),
+    "fig7": (
+        ("left_qdot", LEFT_TITLE, VELOCITY_LABEL),
+        ("right_qdot", RIGHT_TITLE, VELOCITY_LABEL),
+    ),
+    "fig8": (
+        ("left_qdot", LEFT_TITLE, VELOCITY_LABEL),
+        ("right_qdot", RIGHT_TITLE, VELOCITY_LABEL),
+    ),
+}
+SWEEP_GRID = {"fig6": (2, 2), "fig7": (1, 2), "fig8": (1, 2)}
+SWEEP_DEFAULT_TITLE = {
+    "fig6": "Knee angles and angular velocities, {key} sweep (cf. paper Fig. 6)",
+    "fig7": "Knee angular velocities, {key} sweep (cf. paper Fig. 7, inertia J)",
+    "fig8": "Knee angular velocities, {key} sweep (cf. paper Fig. 8, friction a)",
+}
+
+# The analytic figures: (input CSV, output PNG, figure title, left title, right title).
+ANALYTIC_FIGURES = (
+    (
+        "kink.csv",
+        "fig2_kink_antikink.png",
+        "Sine-Gordon kink-antikink (cf. paper Fig. 2; antikink shown as -u)",
+        "Kink: prime mover excitation",
+        "Antikink: antagonist inhibition (-u)",
+    ),
+    (
+        "soliton.csv",
+        "fig3_soliton_antisoliton.png",
+        "KdV soliton-antisoliton (cf. paper Fig. 3; antisoliton shown as -u)",
+        "Soliton: prime mover contraction",
+        "Antisoliton: antagonist inhibition (-u)",
+    ),
+    (
+        "kink_soliton.csv",
+        "fig4_kink_soliton.png",
+        "Kink-soliton coupling (cf. paper Fig. 4; antagonist shown as -u)",
+        "Prime mover excitation-contraction",
+        "Antagonist inhibition-relaxation (-u)",
+    ),
+)
+
+
+class InputError(Exception):
+    """Bad input: reported as one line ``kneecosim_plot: <file>: <message>``."""
+
+    def __init__(self, file, message):
+        super().__init__(f"{file}: {message}")
+        self.file = file
+        self.message = message
+
+
+# --------------------------------------------------------------------------- input
+
+
+def read_columns(path, required):
+    """Reads a CSV file with a header line; returns {column: float array} for `required`.
+
+    Columns are looked up by name in the header; every data row must have as many
+    fields as the header and every required field must be a number.  Blank lines
+    are skipped.  Raises InputError on any problem.
+    """
+    try:
+        with open(path, newline="") as stream:
+            rows = list(csv.reader(stream))
+    except OSError as error:
+        raise InputError(path, error.strerror or str(error)) from None
+    except (csv.Error, UnicodeDecodeError) as error:
+        raise InputError(path, f"not a readable CSV file ({error})") from None
+
+    numbered = [(number, row) for number, row in enumerate(rows, start=1) if any(f.strip() for f in row)]
+    if not numbered:
+        raise InputError(path, "empty file (no header line)")
+    _, header = numbered[0]
+    header = [name.strip() for name in header]
+    missing = [name for name in required if name not in header]
+    if missing:
+        noun = "column" if len(missing) == 1 else "columns"
+        raise InputError(path, f"missing {noun} {', '.join(missing)} (header: {','.join(header)})")
+    data = numbered[1:]
+    if not data:
+        raise InputError(path, "no data rows after the header")
+
+    index = {name: header.index(name) for name in required}
+    values = {name: np.empty(len(data)) for name in required}
+    for row_number, (line, row) in enumerate(data):
+        if len(row) != len(header):
+            raise InputError(path, f"line {line}: {len(row)} fields, the header has {len(header)}")
+        for name, column in index.items():
+            try:
+                values[name][row_number] = float(row[column])
+            except ValueError:
+                raise InputError(path, f"line {line}: {name} is not a number: {row[column]!r}") from None
+    return values
+
+
+def read_trajectory(path):
+    """Reads a kneecosim trajectory.csv into {column: float array}."""
+    return read_columns(path, TRAJECTORY_COLUMNS)
+
+
+def read_grid(path):
+    """Reads a long-format ``t,x,value`` CSV into (t, x, U) with U[i, j] = u(t[i], x[j]).
+
+    t and x are the sorted unique values found in the file, whatever the row order;
+    every (t, x) pair must occur exactly once.
+    """
+    columns = read_columns(path, GRID_COLUMNS)
+    t, x, value = columns["t"], columns["x"], columns["value"]
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(x))):
+        raise InputError(path, "t and x must be finite numbers")
+    t_axis, t_index = np.unique(t, return_inverse=True)
+    x_axis, x_index = np.unique(x, return_inverse=True)
+    if len(t_axis) < 2 or len(x_axis) < 2:
+        raise InputError(path, f"a surface needs at least 2 values of t and of x "
+                               f"(got {len(t_axis)} and {len(x_axis)})")
+    counts = np.zeros((len(t_axis), len(x_axis)), dtype=int)
+    np.add.at(counts, (t_index, x_index), 1)
+    if np.any(counts > 1):
+        i, j = np.argwhere(counts > 1)[0]
+        raise InputError(path, f"(t, x) = ({t_axis[i]:g}, {x_axis[j]:g}) occurs {counts[i, j]} times")
+    if np.any(counts == 0):
+        absent = int(np.count_nonzero(counts == 0))
+        raise InputError(path, f"incomplete grid: {absent} of {counts.size} (t, x) points "
+                               f"({len(t_axis)} t x {len(x_axis)} x) are missing")
+    field = np.empty((len(t_axis), len(x_axis)))
+    field[t_index, x_index] = value
+    return t_axis, x_axis, field
+
+
+def parse_runs(specs):
+    """Parses --run VALUE=CSVPATH options into [(value, path)] sorted by value.
+
+    The sort is numeric when every VALUE is a number, otherwise the command-line
+    order is kept.
+    """
+    runs = []
+    for spec in specs:
+        value, separator, path = spec.partition("=")
+        value = value.strip()
+        if not separator or not value or not path:
+            raise InputError(spec, "--run expects VALUE=CSVPATH")
+        runs.append((value, path))
+    try:
+        return sorted(runs, key=lambda run: float(run[0]))
+    except ValueError:
+        return runs
+
+
+# -------------------------------------------------------------------------- output
+
+
+def save_png(figure, path):
+    """Saves `figure` as a PNG at `path` through a temporary file and an atomic rename."""
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise InputError(path, f"output folder {folder} does not exist")
+    try:
+        descriptor, temporary = tempfile.mkstemp(
+            dir=folder, prefix="." + os.path.basename(path) + ".", suffix=".partial")
+    except OSError as error:
+        raise InputError(path, f"cannot write in {folder}: {error.strerror or error}") from None
+    try:
+        with os.fdopen(descriptor, "wb") as stream:
+            figure.savefig(stream, format="png", dpi=DPI)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(temporary, 0o666 & ~umask)  # mkstemp makes the file 0600
+        os.replace(temporary, path)
+    except BaseException:
+        try:
+            os.unlink(temporary)
+        except OSError:
+            pass
+        raise
+
+
+def new_figure(rows, columns, width_per_column=6.0, height_per_row=3.6):
+    """A figure with a rows x columns grid of axes sharing the t axis."""
+    figure = Figure(figsize=(width_per_column * columns, height_per_row * rows), layout="constrained")
+    axes = figure.subplots(rows, columns, sharex=True, squeeze=False)
+    for ax in axes.flat:
+        ax.grid(True, alpha=0.3)
+    for ax in axes[-1]:
+        ax.set_xlabel(TIME_LABEL)
+    return figure, axes
+
+
+def label_axes(ax, title, ylabel):
+    """Sets a panel's title and y label."""
+    ax.set_title(title)
+    ax.set_ylabel(ylabel)
+
+
+# ----------------------------------------------------------------------- commands
+
+
+def command_single(args):
+    """Draws one run's knee angles and velocities (and the crank with --crank)."""
+    data = read_trajectory(args.csv)
+    figure, axes = new_figure(3 if args.crank else 2, 2)
+    panels = KNEE_PANELS["fig6"]
+    if args.crank:
+        panels += (
+            ("crank_theta", r"Crank angle $\theta(t)$", r"$\theta$ (rad)"),
+            ("crank_omega", r"Crank speed $\omega(t)$", r"$\omega$ (rad/s)"),
+        )
+    colours = {"left": "tab:blue", "right": "tab:red", "crank": "tab:green"}
+    for ax, (column, title, ylabel) in zip(axes.flat, panels):
+        ax.plot(data["t"], data[column], color=colours[column.split("_")[0]], linewidth=1.2)
+        label_axes(ax, title, ylabel)
+    figure.suptitle(args.title if args.title is not None else "Knee extension-flexion cycle")
+    save_png(figure, args.out)
+
+
+def command_sweep(args):
+    """Overlays the runs of a parameter sweep, one line per run."""
+    runs = parse_runs(args.run)
+    loaded = [(value, read_trajectory(path)) for value, path in runs]
+    panels = KNEE_PANELS[args.figure]
+    figure, axes = new_figure(*SWEEP_GRID[args.figure])
+    colormap = colormaps["viridis"]
+    # Stop short of viridis' pale yellow end, which is hard to see on white.
+    shades = np.linspace(0.0, 0.9, len(loaded)) if len(loaded) > 1 else [0.0]
+    for shade, (value, data) in zip(shades, loaded):
+        for ax, (column, _, _) in zip(axes.flat, panels):
+            ax.plot(data["t"], data[column], color=colormap(shade), linewidth=1.1,
+                    label=f"{args.key} = {value}")
+    for ax, (_, title, ylabel) in zip(axes.flat, panels):
+        label_axes(ax, title, ylabel)
+    # One legend for the whole figure, beside the top-right panel.
+    axes[0, -1].legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0,
+                       ncol=2 if len(loaded) > 14 else 1, fontsize="small")
+    title = args.title if args.title is not None else SWEEP_DEFAULT_TITLE[args.figure].format(key=args.key)
+    figure.suptitle(title)
+    save_png(figure, args.out)
+
+
+def surface_figure(t, x, field, title, left_title, right_title):
+    """Two 3D surfaces over (t, x): `field` on the left, -`field` on the right."""
+    figure = Figure(figsize=(13.0, 5.8), layout="constrained")
+    grid_t, grid_x = np.meshgrid(t, x, indexing="ij")
+    for position, (sign, subtitle) in enumerate(((1.0, left_title), (-1.0, right_title)), start=1):
+        ax = figure.add_subplot(1, 2, position, projection="3d")
+        # At most SURFACE_T x SURFACE_X facets: fine enough for v = sin(5 t) over 10 s.
+        ax.plot_surface(grid_t, grid_x, sign * field, cmap="viridis",
+                        rcount=min(SURFACE_T, len(t)), ccount=min(SURFACE_X, len(x)),
+                        linewidth=0, antialiased=True)
+        ax.set_xlabel(TIME_LABEL)
+        ax.set_ylabel("x")
+        ax.set_zlabel("u")
+        ax.set_title(subtitle)
+        ax.view_init(elev=28, azim=-60)
+    figure.suptitle(title)
+    return figure
+
+
+def command_analytic(args):
+    """Draws the kink-antikink, soliton-antisoliton and kink-soliton surfaces."""
+    if not os.path.isdir(args.dir):
+        raise InputError(args.dir, "not a folder")
+    grids = [read_grid(os.path.join(args.dir, name)) for name, *_ in ANALYTIC_FIGURES]
+    for (t, x, field), (_, png, title, left, right) in zip(grids, ANALYTIC_FIGURES):
+        save_png(surface_figure(t, x, field, title, left, right), os.path.join(args.dir, png))
+
+
+# -------------------------------------------------------------------------- main
+
+
+def build_parser():
+    parser = argparse.ArgumentParser(
+        prog=PROG,
+        description="Plots for kneecosim, the knee extension-flexion co-simulation of bicycle "
+                    "riding. Writes 150 dpi PNGs; bad input gives one line on stderr and exit "
+                    "status 2.",
+    )
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    single = commands.add_parser(
+        "single", help="one run: knee q(t) and q'(t) (paper Fig. 6 layout)",
+        description="Plot one run's trajectory.csv: a 2x2 grid of the left knee's angle q(t) and "
+                    "angular velocity q'(t) (top row) and the right knee's (bottom row); with "
+                    "--crank a third row with the crank angle theta(t) and speed omega(t).")
+    single.add_argument("--csv", required=True, metavar="PATH", help="trajectory.csv of the run")
+    single.add_argument("--out", required=True, metavar="PNG", help="PNG file to write")
+    single.add_argument("--title", metavar="TEXT", help="figure title (default: a generic one)")
+    single.add_argument("--crank", action="store_true", help="add a row with the crank angle and speed")
+    single.set_defaults(handler=command_single)
+
+    sweep = commands.add_parser(
+        "sweep", help="overlay of a parameter sweep (paper Figs. 6-8)",
+        description="Overlay the runs of a parameter sweep, one line per run labelled "
+                    "'KEY = VALUE', coloured with viridis in order of VALUE. fig6: 2x2 grid of q "
+                    "and q' of both knees (x sweep); fig7 (J sweep) and fig8 (a sweep): 1x2 grid "
+                    "of the angular velocity q'(t) of the left and right knee.")
+    sweep.add_argument("--out", required=True, metavar="PNG", help="PNG file to write")
+    sweep.add_argument("--figure", required=True, choices=sorted(KNEE_PANELS),
+                       help="layout: fig6 (q and q', 2x2) or fig7/fig8 (q' only, 1x2)")
+    sweep.add_argument("--key", required=True, metavar="KEY",
+                       help="name of the swept parameter, used in the legend (e.g. J)")
+    sweep.add_argument("--run", required=True, action="append", metavar="VALUE=CSVPATH",
+                       help="one run: parameter value and its trajectory.csv; repeat per run")
+    sweep.add_argument("--title", metavar="TEXT", help="figure title (default: names KEY and the paper figure)")
+    sweep.set_defaults(handler=command_sweep)
+
+    analytic = commands.add_parser(
+        "analytic", help="3D surfaces of the kink, soliton and kink-soliton fields (paper Figs. 2-4)",
+        description="Read kink.csv, soliton.csv and kink_soliton.csv (header t,x,value, long "
+                    "format, any row order) from DIR and write fig2_kink_antikink.png, "
+                    "fig3_soliton_antisoliton.png and fig4_kink_soliton.png into DIR: each the "
+                    "field (prime mover, left) and its negative (antagonist, right) as 3D "
+                    "surfaces over t and x.")
+    analytic.add_argument("--dir", required=True, metavar="DIR", help="folder with the three CSV grids")
+    analytic.set_defaults(handler=command_analytic)
+    return parser
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
+    try:
+        args.handler(args)
+    except InputError as error:
+        line = f"{PROG}: {error.file}: {error.message}"
+        print(line.replace("\r", " ").replace("\n", " "), file=sys.stderr)  # exactly one line
+        return EXIT_BAD_INPUT
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -91,8 +91,9 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {
-    const int status = app.exit(error);
-    return status == 0 ? 0 : 2;
+    if (error.get_exit_code() == 0) return app.exit(error);  // --help
+    fmt::print(stderr, "kneecosim: {} (see kneecosim --help)\n", error.what());
+    return 2;
   }
   try {
     if (run->parsed()) return Run(run_options);

@@ -4,6 +4,7 @@
 #include <openssl/evp.h>
 #include <toml++/toml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <functional>
@@ -297,9 +298,13 @@ Scenario FromTable(const toml::table& root, const std::string& source,
       Apply(scenario, *spec, FromToml(node, *spec, source), source);
     }
   }
-  // c_right defaults to c / 2 (the paper's c/2) unless given.
-  if (!root["model"]["c_right"]) scenario.right_drive_gain = scenario.left_drive_gain / 2.0;
   for (const std::string& assignment : overrides) ApplyOverride(scenario, assignment, source);
+  // c_right defaults to c / 2 (the paper's c/2) unless given in the file or by --set.
+  const bool right_gain_given =
+      root["model"]["c_right"] ||
+      std::any_of(overrides.begin(), overrides.end(),
+                  [](const std::string& o) { return o.rfind("model.c_right=", 0) == 0; });
+  if (!right_gain_given) scenario.right_drive_gain = scenario.left_drive_gain / 2.0;
   if (scenario.name.empty()) scenario.name = std::filesystem::path(source).stem().string();
   ValidateTogether(scenario, source);
   return scenario;

@@ -1,1 +1,23 @@
 include(GoogleTest)
+
+# Unit: pure functions and small classes.
+add_executable(kneecosim_unit_tests
+  unit/torque_drive_test.cpp unit/crank_knee_test.cpp unit/cvode_integrator_test.cpp
+  unit/scenario_loader_test.cpp unit/runtime_test.cpp)
+target_link_libraries(kneecosim_unit_tests PRIVATE kneecosim_orchestrator_core GTest::gtest_main)
+gtest_discover_tests(kneecosim_unit_tests PROPERTIES LABELS unit TIMEOUT 60)
+
+# Integration: the participants co-simulated over the in-process bus.
+add_executable(kneecosim_integration_tests integration/cosim_test.cpp)
+target_link_libraries(kneecosim_integration_tests PRIVATE kneecosim_orchestrator_core GTest::gtest_main fmt::fmt)
+target_compile_definitions(kneecosim_integration_tests PRIVATE KNEECOSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(kneecosim_integration_tests PROPERTIES LABELS integration TIMEOUT 120)
+
+# The command line as a user runs it: outputs, bad input, refusal to overwrite.
+add_test(NAME cli_inproc
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/cli_test.sh $<TARGET_FILE:kneecosim> ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli_inproc PROPERTIES LABELS integration TIMEOUT 180)
+
+add_test(NAME plot_script
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/plot_script_test.sh ${PROJECT_SOURCE_DIR}/tools/kneecosim_plot.py)
+set_tests_properties(plot_script PROPERTIES LABELS unit TIMEOUT 120)

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <sstream>
 
 #include "model/errors.h"
@@ -22,6 +23,8 @@ CvodeIntegrator::CvodeIntegrator(std::string name, std::size_t dimension, OdeRig
   if (cvode_memory_ == nullptr) throw SolverError(name_ + ": CVodeCreate returned null");
   Check(CVodeInit(cvode_memory_, &CvodeIntegrator::RhsCallback, 0.0, y_), "CVodeInit");
   Check(CVodeSetUserData(cvode_memory_, this), "CVodeSetUserData");
+  Check(CVodeSetErrHandlerFn(cvode_memory_, &CvodeIntegrator::ErrorHandler, this),
+        "CVodeSetErrHandlerFn");
   Check(CVodeSStolerances(cvode_memory_, tolerances.relative, tolerances.absolute),
         "CVodeSStolerances");
   nonlinear_solver_ = SUNNonlinSol_FixedPoint(y_, 0, context_);
@@ -40,11 +43,22 @@ CvodeIntegrator::~CvodeIntegrator() {
 
 void CvodeIntegrator::Check(int flag, const char* call) const {
   if (flag >= 0) return;
-  const char* flag_name = CVodeGetReturnFlagName(flag);
+  char* flag_name = CVodeGetReturnFlagName(flag);
   std::ostringstream message;
   message << name_ << ": " << call << " failed with flag " << flag << " ("
           << (flag_name != nullptr ? flag_name : "?") << ") at t = " << time_;
+  if (!last_solver_message_.empty()) message << ": " << last_solver_message_;
+  free(flag_name);
   throw SolverError(message.str());
+}
+
+void CvodeIntegrator::ErrorHandler(int error_code, const char*, const char* function, char* message,
+                                   void* user_data) {
+  auto* self = static_cast<CvodeIntegrator*>(user_data);
+  if (error_code == CV_WARNING) self->warned_ = true;
+  std::string text = std::string(function) + ": " + message;
+  std::replace(text.begin(), text.end(), '\n', ' ');
+  self->last_solver_message_ = std::move(text);
 }
 
 int CvodeIntegrator::RhsCallback(double t, N_Vector y, N_Vector ydot, void* user_data) {
@@ -69,6 +83,7 @@ void CvodeIntegrator::Reinitialize(double t0, std::span<const double> y0) {
 
 std::span<const double> CvodeIntegrator::Advance(double t_out) {
   double t_reached = time_;
+  warned_ = false;
   const int flag = CVode(cvode_memory_, t_out, y_, &t_reached, CV_NORMAL);
   if (rhs_exception_) {
     std::exception_ptr stored = rhs_exception_;
@@ -76,6 +91,13 @@ std::span<const double> CvodeIntegrator::Advance(double t_out) {
     std::rethrow_exception(stored);
   }
   Check(flag, "CVode");
+  if (t_reached != t_out || warned_) {
+    std::ostringstream message;
+    message << name_ << ": CVode failed between t = " << time_ << " and " << t_out;
+    if (!last_solver_message_.empty()) message << ": " << last_solver_message_;
+    throw SolverError(message.str());
+  }
+  last_solver_message_.clear();
   time_ = t_reached;
   const double* data = N_VGetArrayPointer(y_);
   std::copy(data, data + dimension_, state_copy_.begin());

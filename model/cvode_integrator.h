@@ -5,6 +5,9 @@
 /// Every SUNDIALS call is checked; a failing one throws SolverError naming the call and its flag.
 /// The right-hand side may throw: the exception is stored inside the C callback (never thrown
 /// through it), the callback returns -1, and the exception is rethrown once CVode returns.
+/// CVODE's messages are never printed: the last one is kept and added to the SolverError. A
+/// warning during a step (e.g. "t + h = t": the step size underflowed and CVODE "continues
+/// anyway" without advancing) is treated as a failure: such a state is never handed back.
 /// Adams-Moulton with the fixed-point nonlinear solver: the problems here are not stiff, and it is
 /// about twice as fast as BDF with a dense linear solver on a 1 ms macro step.
 
@@ -59,6 +62,8 @@ class CvodeIntegrator {
 
  private:
   static int RhsCallback(double t, N_Vector y, N_Vector ydot, void* user_data);
+  static void ErrorHandler(int error_code, const char* module, const char* function, char* message,
+                           void* user_data);
   void Check(int flag, const char* call) const;
   std::span<const double> Advance(double t_out);
 
@@ -70,6 +75,8 @@ class CvodeIntegrator {
   SUNNonlinearSolver nonlinear_solver_ = nullptr;
   void* cvode_memory_ = nullptr;
   std::exception_ptr rhs_exception_;
+  std::string last_solver_message_;  ///< CVODE's own words, added to SolverError messages
+  bool warned_ = false;              ///< CVODE warned during the current Advance
   std::vector<double> state_copy_;
   double time_ = 0.0;
 };

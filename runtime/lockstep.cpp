@@ -1,5 +1,7 @@
 #include "runtime/lockstep.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 
 #include "model/errors.h"
@@ -51,7 +53,11 @@ SteppingStats RunInProcessCosim(const Scenario& scenario,
     for (auto& participant : participants) {
       const std::vector<InputKey> keys = participant->RequiredInputs(step);
       RequireInputs(store, *participant, keys, step);
-      publish(participant->Step(step, store));
+      try {
+        publish(participant->Step(step, store));
+      } catch (const SolverError& error) {
+        throw SolverError(fmt::format("{} (step {})", error.what(), step));
+      }
     }
     store.DiscardBefore(step - keep_steps);
     if (progress && (step + 1) % 256 == 0) progress(step + 1);

@@ -1,7 +1,11 @@
 #include "runtime/participant_runner.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <vector>
+
+#include "model/errors.h"
 
 namespace kneecosim {
 
@@ -15,7 +19,12 @@ void RunParticipant(Participant& participant, ParticipantEndpoint& endpoint,
   for (std::int64_t step = 0; step < step_count; ++step) {
     const std::vector<InputKey> keys = participant.RequiredInputs(step);
     endpoint.AwaitInputs(step, keys, store);
-    const std::vector<Sample> outputs = participant.Step(step, store);
+    std::vector<Sample> outputs;
+    try {
+      outputs = participant.Step(step, store);
+    } catch (const SolverError& error) {
+      throw SolverError(fmt::format("{} (step {})", error.what(), step));
+    }
     endpoint.Publish(outputs);
     const auto oldest = std::min_element(
         keys.begin(), keys.end(), [](const auto& a, const auto& b) { return a.step < b.step; });

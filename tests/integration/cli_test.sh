@@ -80,6 +80,18 @@ bad_case nonfinite "not finite" "$src/scenarios/paper.toml" --set model.x=inf
 bad_case kinematics "cosine" "$src/scenarios/paper.toml" --set crank.kinematics=oval
 bad_case bad_mode "--mode" "$src/scenarios/paper.toml" --mode fast
 
+# A numerical fault aborts the run: exit 1, the reason names role and step, partial data kept.
+set +e
+"$bin" run "$src/scenarios/paper.toml" --transport inproc --out fault --no-plots --set model.c=1e300 > /dev/null 2> fault.err
+status=$?
+set -e
+check "solver failure exits 1" test $status -eq 1
+check "solver failure names the role and step" grep -q "left_leg: CVode failed.*(step 0)" fault.err
+check "solver failure leaves no complete-looking CSV" test ! -e fault/trajectory.csv
+check "solver failure keeps the partial CSV" test -s fault/trajectory.csv.partial
+check "run.json says aborted" grep -q '"status": "aborted"' fault/run.json
+check "run.json gives the reason" grep -q '"reason": "left_leg: CVode failed' fault/run.json
+
 # The monolithic reference and a sweep with its force-velocity table.
 "$bin" run "$src/scenarios/pedaling.toml" --mode monolithic --out mono --no-plots > /dev/null
 check "monolithic run.json" grep -q '"mode": "monolithic"' mono/run.json

@@ -100,7 +100,9 @@ void ExpectConvergence(int extrapolation, double min_ratio) {
     fmt::print("  {:>6}  {:.4e}  {}\n", std::stod(step) * 1e3, error,
                errors.empty() ? std::string("-")
                               : fmt::format("{:.2f} (order {:.2f})", ratio, std::log2(ratio)));
-    if (!errors.empty()) EXPECT_GE(ratio, min_ratio) << "h = " << step;
+    if (!errors.empty()) {
+      EXPECT_GE(ratio, min_ratio) << "h = " << step;
+    }
     errors.push_back(error);
   }
 }

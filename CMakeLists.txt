@@ -49,6 +49,7 @@ add_subdirectory(right_leg)
 add_subdirectory(crank)
 add_subdirectory(idl)
 add_subdirectory(dds)
+add_subdirectory(security)
 add_subdirectory(orchestrator)
 add_subdirectory(app)
 

@@ -1,2 +1,6 @@
 add_executable(kneecosim main.cpp analytic_figures.cpp)
-target_link_libraries(kneecosim PRIVATE kneecosim_orchestrator_core CLI11::CLI11 fmt::fmt)
+target_link_libraries(kneecosim PRIVATE kneecosim_orchestrator_core kneecosim_security_command CLI11::CLI11 fmt::fmt)
+# --transport dds: the launcher, and the four executables it starts from this folder.
+target_link_libraries(kneecosim PRIVATE kneecosim_dds_run)
+add_dependencies(kneecosim
+  kneecosim-orchestrator kneecosim-left-leg kneecosim-right-leg kneecosim-crank)

@@ -10,8 +10,12 @@
 #include <vector>
 
 #include "app/analytic_figures.h"
+#include "app/security_command.h"
 #include "config/scenario_loader.h"
+#include "dds/dds_options.h"
 #include "model/errors.h"
+#include "orchestrator/dds_run.h"
+#include "orchestrator/launcher.h"
 #include "orchestrator/output.h"
 #include "orchestrator/run_recorder.h"
 #include "orchestrator/sweep.h"
@@ -25,15 +29,25 @@ struct RunOptions {
   std::string scenario_file;
   std::vector<std::string> overrides;
   std::string out;
-  std::string transport = "inproc";
+  std::string transport = "dds";
   std::string mode = "cosim";
   int domain = 0;
+  std::string dds_transport = "default";
+  std::string run_id;
+  double join_timeout_s = 10.0;
   bool no_plots = false;
 };
 
 int Run(const RunOptions& options) {
   // Everything is validated before anything is created.
   const Scenario scenario = LoadScenario(options.scenario_file, options.overrides);
+  const bool dds = options.mode == "cosim" && options.transport == "dds";
+  DdsOptions dds_options;
+  dds_options.domain_id = options.domain;
+  dds_options.transport = ParseDdsTransport(options.dds_transport);
+  dds_options.join_timeout_s = options.join_timeout_s;
+  if (!options.run_id.empty()) ValidateRunId(options.run_id);
+  dds_options.run_id = options.run_id.empty() ? MakeRunId() : options.run_id;
   RunDescription description;
   description.scenario = scenario;
   description.scenario_file = options.scenario_file;
@@ -41,10 +55,25 @@ int Run(const RunOptions& options) {
   description.transport = options.mode == "monolithic" ? "none" : options.transport;
   description.make_plots = !options.no_plots;
   const auto make_stepper = [&](const Scenario& point) {
-    return options.mode == "monolithic" ? MonolithicStepper(point) : InProcessStepper(point);
+    if (options.mode == "monolithic") return MonolithicStepper(point);
+    if (dds) return LocalDdsStepper(point, dds_options, kDefaultGrantWindow);
+    return InProcessStepper(point);
   };
   const fs::path folder = CreateOutputFolder(options.out, scenario.name);
   if (scenario.sweep) return RunSweep(description, folder, make_stepper) ? 0 : 1;
+  if (dds) {
+    // Four processes: the orchestrator records into `folder`, the participants join it.
+    DdsLaunch launch;
+    launch.scenario_file = options.scenario_file;
+    launch.overrides = options.overrides;
+    launch.out_folder = folder;
+    launch.options = dds_options;
+    launch.no_plots = options.no_plots;
+    const int status = LaunchDdsRun(launch);
+    std::error_code ignored;
+    if (fs::is_empty(folder, ignored)) fs::remove(folder, ignored);  // the run never started
+    return status;
+  }
   return RecordRun(description, folder, make_stepper(scenario)).completed ? 0 : 1;
 }
 
@@ -55,6 +84,8 @@ int main(int argc, char** argv) {
       "kneecosim: distributed co-simulation of the knee extension-flexion cycle in "
       "bicycle riding (left leg, right leg and crank over Fast DDS)"};
   app.require_subcommand(1);
+  std::function<int()> security_action;
+  AddSecurityCommand(app, security_action);
 
   RunOptions run_options;
   CLI::App* run =
@@ -67,13 +98,22 @@ int main(int argc, char** argv) {
       ->allow_extra_args(false);
   run->add_option("--out", run_options.out,
                   "Output folder (must not exist); default: a new folder runs/<scenario>-<time>");
-  run->add_option("--transport", run_options.transport, "inproc: all participants in this process")
-      ->check(CLI::IsMember({"inproc"}));
+  run->add_option("--transport", run_options.transport,
+                  "dds: orchestrator, left leg, right leg and crank as four processes over Fast "
+                  "DDS (default); inproc: all participants in this process")
+      ->check(CLI::IsMember({"dds", "inproc"}));
   run->add_option("--mode", run_options.mode,
                   "cosim: participants coupled every macro step; monolithic: one CVODE solve of "
                   "the whole system (the reference)")
       ->check(CLI::IsMember({"cosim", "monolithic"}));
   run->add_option("--domain", run_options.domain, "DDS domain id")->check(CLI::Range(0, 232));
+  run->add_option("--dds-transport", run_options.dds_transport,
+                  "default: Fast DDS defaults; shm: shared memory only; udp: UDPv4 only")
+      ->check(CLI::IsMember({"default", "shm", "udp"}));
+  run->add_option("--run-id", run_options.run_id, "DDS run id (default: host-pid-time)");
+  run->add_option("--join-timeout", run_options.join_timeout_s,
+                  "Seconds the orchestrator waits for the three participants")
+      ->check(CLI::PositiveNumber);
   run->add_flag("--no-plots", run_options.no_plots, "Skip the PNG plots");
 
   std::string figures_out;
@@ -96,6 +136,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
+    if (security_action) return security_action();
     if (run->parsed()) return Run(run_options);
     if (figures->parsed()) {
       const fs::path folder = CreateOutputFolder(figures_out, "figures");

@@ -7,3 +7,14 @@ target_compile_definitions(kneecosim_orchestrator_core PRIVATE
   KNEECOSIM_VERSION="${PROJECT_VERSION}"
   KNEECOSIM_PYTHON="${KNEECOSIM_PYTHON}"
   KNEECOSIM_PLOT_SCRIPT="${PROJECT_SOURCE_DIR}/tools/kneecosim_plot.py")
+
+# DDS runs: the orchestrator's Stepper and the launcher of `kneecosim run --transport dds`.
+add_library(kneecosim_dds_run dds_run.cpp launcher.cpp)
+target_link_libraries(kneecosim_dds_run
+  PUBLIC kneecosim_orchestrator_core kneecosim_dds
+  PRIVATE fmt::fmt)
+
+# The orchestrator process. Built next to the kneecosim binary, where `kneecosim run` looks.
+add_executable(kneecosim-orchestrator main.cpp)
+target_link_libraries(kneecosim-orchestrator PRIVATE kneecosim_dds_run CLI11::CLI11 fmt::fmt)
+set_target_properties(kneecosim-orchestrator PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/app)

@@ -10,7 +10,7 @@ packages=(
   libtomlplusplus-dev libcli11-dev nlohmann-json3-dev libfmt-dev libspdlog-dev
   libssl-dev openssl
   python3 python3-matplotlib
-  iproute2 procps
+  iproute2 procps bc
 )
 missing=()
 for package in "${packages[@]}"; do

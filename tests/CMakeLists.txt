@@ -21,3 +21,6 @@ set_tests_properties(cli_inproc PROPERTIES LABELS integration TIMEOUT 180)
 add_test(NAME plot_script
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/plot_script_test.sh ${PROJECT_SOURCE_DIR}/tools/kneecosim_plot.py)
 set_tests_properties(plot_script PROPERTIES LABELS unit TIMEOUT 120)
+
+add_subdirectory(security)
+add_subdirectory(multiprocess)

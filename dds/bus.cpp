@@ -1,0 +1,276 @@
+#include "dds/bus.h"
+
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <cstring>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/log/Log.hpp>
+
+namespace kneecosim::dds_internal {
+
+namespace {
+
+eprosima::fastrtps::Duration_t ToDuration(std::chrono::milliseconds duration) {
+  return eprosima::fastrtps::Duration_t(static_cast<double>(duration.count()) / 1000.0);
+}
+
+}  // namespace
+
+const char* StateTopic(Role role) {
+  switch (role) {
+    case Role::kLeftLeg:
+      return kLeftLegStateTopic;
+    case Role::kRightLeg:
+      return kRightLegStateTopic;
+    case Role::kCrank:
+      return kCrankStateTopic;
+  }
+  return kCrankStateTopic;
+}
+
+const char* RecordTopic(Role role) {
+  switch (role) {
+    case Role::kLeftLeg:
+      return kLeftLegRecordTopic;
+    case Role::kRightLeg:
+      return kRightLegRecordTopic;
+    case Role::kCrank:
+      return kCrankRecordTopic;
+  }
+  return kCrankRecordTopic;
+}
+
+Domain::Domain(const DdsOptions& options, const std::string& participant_name)
+    : domain_id_(options.domain_id), transport_(options.transport) {
+  // KNEECOSIM_DDS_LOG=1 shows Fast DDS's warnings (default: errors only).
+  if (const char* log = std::getenv("KNEECOSIM_DDS_LOG"); log != nullptr && *log == '1') {
+    fdds::Log::SetVerbosity(fdds::Log::Kind::Warning);
+  }
+  fdds::DomainParticipantQos qos = fdds::PARTICIPANT_QOS_DEFAULT;
+  qos.name(participant_name);
+  switch (transport_) {
+    case DdsTransport::kDefault:
+      break;
+    case DdsTransport::kShm:
+      qos.transport().use_builtin_transports = false;
+      qos.transport().user_transports.push_back(
+          std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>());
+      break;
+    case DdsTransport::kUdp:
+      qos.transport().use_builtin_transports = false;
+      qos.transport().user_transports.push_back(
+          std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>());
+      break;
+  }
+  // A killed process is noticed when its participant lease expires: its endpoints are unmatched
+  // and Reader::WriterLost() turns true. Fast DDS 2.9 ties AUTOMATIC writer liveliness to this
+  // lease (measured: a 1 s writer liveliness lease alone did not fire for a SIGKILLed writer), so
+  // the lease is what makes "participants exit within 2 s of losing the orchestrator" hold.
+  // Announcing every 250 ms leaves several announcements per lease for a loaded machine.
+  qos.wire_protocol().builtin.discovery_config.leaseDuration = ToDuration(kParticipantLease);
+  qos.wire_protocol().builtin.discovery_config.leaseDuration_announcementperiod =
+      ToDuration(kParticipantAnnouncement);
+  participant_ = fdds::DomainParticipantFactory::get_instance()->create_participant(
+      static_cast<fdds::DomainId_t>(domain_id_), qos);
+  if (participant_ == nullptr) {
+    throw ProtocolError(fmt::format("DDS: cannot create a participant on domain {} ({})",
+                                    domain_id_, DdsTransportName(transport_)));
+  }
+  publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+  subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  if (publisher_ == nullptr || subscriber_ == nullptr) {
+    participant_->delete_contained_entities();
+    fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+    throw ProtocolError("DDS: cannot create a publisher or subscriber");
+  }
+}
+
+Domain::~Domain() {
+  participant_->delete_contained_entities();
+  fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+}
+
+fdds::DataWriterQos Domain::WriterQos(const EndpointQos& endpoint) const {
+  fdds::DataWriterQos qos = fdds::DATAWRITER_QOS_DEFAULT;
+  qos.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
+  qos.reliability().max_blocking_time = eprosima::fastrtps::Duration_t(1, 0);
+  qos.durability().kind = endpoint.transient_local ? fdds::TRANSIENT_LOCAL_DURABILITY_QOS
+                                                   : fdds::VOLATILE_DURABILITY_QOS;
+  if (endpoint.keep_last_depth > 0) {
+    qos.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
+    qos.history().depth = endpoint.keep_last_depth;
+  } else {
+    // KEEP_ALL: a sample leaves the history once every reader has acknowledged it, so the
+    // limit is only reached if a reader stops acknowledging (then write() times out).
+    qos.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
+    qos.resource_limits().max_samples = 8192;
+    qos.resource_limits().max_samples_per_instance = 8192;
+    qos.resource_limits().allocated_samples = 256;
+  }
+  if (endpoint.liveliness) {
+    qos.liveliness().kind = fdds::AUTOMATIC_LIVELINESS_QOS;
+    qos.liveliness().lease_duration = ToDuration(kLivelinessLease);
+    qos.liveliness().announcement_period = ToDuration(kLivelinessAnnouncement);
+  }
+  // A lost sample is repaired at the next heartbeat: 3 s by default would stall the lockstep.
+  qos.reliable_writer_qos().times.heartbeatPeriod = eprosima::fastrtps::Duration_t(0, 100'000'000);
+  if (transport_ != DdsTransport::kDefault) qos.data_sharing().off();
+  return qos;
+}
+
+fdds::DataReaderQos Domain::ReaderQos(const EndpointQos& endpoint) const {
+  fdds::DataReaderQos qos = fdds::DATAREADER_QOS_DEFAULT;
+  qos.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
+  qos.durability().kind = endpoint.transient_local ? fdds::TRANSIENT_LOCAL_DURABILITY_QOS
+                                                   : fdds::VOLATILE_DURABILITY_QOS;
+  if (endpoint.keep_last_depth > 0) {
+    qos.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
+    qos.history().depth = endpoint.keep_last_depth;
+  } else {
+    qos.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
+    qos.resource_limits().max_samples = 8192;
+    qos.resource_limits().max_samples_per_instance = 8192;
+    qos.resource_limits().allocated_samples = 256;
+  }
+  if (endpoint.liveliness) {
+    qos.liveliness().kind = fdds::AUTOMATIC_LIVELINESS_QOS;
+    qos.liveliness().lease_duration = ToDuration(kLivelinessLease);
+  }
+  if (transport_ != DdsTransport::kDefault) qos.data_sharing().off();
+  return qos;
+}
+
+void SetRunId(WireRunId& wire, const std::string& run_id) {
+  wire.fill('\0');
+  std::memcpy(wire.data(), run_id.data(), std::min(run_id.size(), wire.size() - 1));
+}
+
+std::string GetRunId(const WireRunId& wire) {
+  return std::string(wire.data(), strnlen(wire.data(), wire.size()));
+}
+
+RoleId ToWire(Role role) {
+  switch (role) {
+    case Role::kLeftLeg:
+      return ROLE_LEFT_LEG;
+    case Role::kRightLeg:
+      return ROLE_RIGHT_LEG;
+    case Role::kCrank:
+      return ROLE_CRANK;
+  }
+  return ROLE_CRANK;
+}
+
+Role FromWire(RoleId role) {
+  switch (role) {
+    case ROLE_LEFT_LEG:
+      return Role::kLeftLeg;
+    case ROLE_RIGHT_LEG:
+      return Role::kRightLeg;
+    case ROLE_CRANK:
+      return Role::kCrank;
+  }
+  throw ProtocolError(
+      fmt::format("unknown role {} on the wire; valid: 0 (left_leg), "
+                  "1 (right_leg), 2 (crank)",
+                  static_cast<int>(role)));
+}
+
+LegStateMsg ToWire(const LegState& state, const std::string& run_id) {
+  LegStateMsg message;
+  SetRunId(message.run_id(), run_id);
+  message.step(state.step);
+  message.role(ToWire(state.role));
+  message.q_rad(state.q_rad);
+  message.qdot_rad_s(state.qdot_rad_s);
+  message.drive_torque(state.drive_torque);
+  message.kink_torque(state.kink_torque);
+  message.kink_torque_rate(state.kink_torque_rate);
+  return message;
+}
+
+LegState FromWire(const LegStateMsg& message) {
+  LegState state;
+  state.role = FromWire(message.role());
+  state.step = message.step();
+  state.q_rad = message.q_rad();
+  state.qdot_rad_s = message.qdot_rad_s();
+  state.drive_torque = message.drive_torque();
+  state.kink_torque = message.kink_torque();
+  state.kink_torque_rate = message.kink_torque_rate();
+  return state;
+}
+
+CrankStateMsg ToWire(const CrankState& state, const std::string& run_id) {
+  CrankStateMsg message;
+  SetRunId(message.run_id(), run_id);
+  message.step(state.step);
+  message.theta_rad(state.theta_rad);
+  message.omega_rad_s(state.omega_rad_s);
+  message.q_ref_rad({state.q_ref_rad[0], state.q_ref_rad[1]});
+  message.q_ref_rate_rad_s({state.q_ref_rate_rad_s[0], state.q_ref_rate_rad_s[1]});
+  return message;
+}
+
+CrankState FromWire(const CrankStateMsg& message) {
+  CrankState state;
+  state.step = message.step();
+  state.theta_rad = message.theta_rad();
+  state.omega_rad_s = message.omega_rad_s();
+  state.q_ref_rad = {message.q_ref_rad()[0], message.q_ref_rad()[1]};
+  state.q_ref_rate_rad_s = {message.q_ref_rate_rad_s()[0], message.q_ref_rate_rad_s()[1]};
+  return state;
+}
+
+}  // namespace kneecosim::dds_internal
+
+namespace kneecosim::dds_internal {
+
+LegRecordEntry ToRecordEntry(const LegState& state) {
+  LegRecordEntry entry;
+  entry.step(state.step);
+  entry.q_rad(state.q_rad);
+  entry.qdot_rad_s(state.qdot_rad_s);
+  entry.drive_torque(state.drive_torque);
+  entry.kink_torque(state.kink_torque);
+  entry.kink_torque_rate(state.kink_torque_rate);
+  return entry;
+}
+
+LegState FromRecordEntry(const LegRecordEntry& entry, Role role) {
+  LegState state;
+  state.role = role;
+  state.step = entry.step();
+  state.q_rad = entry.q_rad();
+  state.qdot_rad_s = entry.qdot_rad_s();
+  state.drive_torque = entry.drive_torque();
+  state.kink_torque = entry.kink_torque();
+  state.kink_torque_rate = entry.kink_torque_rate();
+  return state;
+}
+
+CrankRecordEntry ToRecordEntry(const CrankState& state) {
+  CrankRecordEntry entry;
+  entry.step(state.step);
+  entry.theta_rad(state.theta_rad);
+  entry.omega_rad_s(state.omega_rad_s);
+  entry.q_ref_rad({state.q_ref_rad[0], state.q_ref_rad[1]});
+  entry.q_ref_rate_rad_s({state.q_ref_rate_rad_s[0], state.q_ref_rate_rad_s[1]});
+  return entry;
+}
+
+CrankState FromRecordEntry(const CrankRecordEntry& entry) {
+  CrankState state;
+  state.step = entry.step();
+  state.theta_rad = entry.theta_rad();
+  state.omega_rad_s = entry.omega_rad_s();
+  state.q_ref_rad = {entry.q_ref_rad()[0], entry.q_ref_rad()[1]};
+  state.q_ref_rate_rad_s = {entry.q_ref_rate_rad_s()[0], entry.q_ref_rate_rad_s()[1]};
+  return state;
+}
+
+}  // namespace kneecosim::dds_internal

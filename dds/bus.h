@@ -1,0 +1,264 @@
+#pragma once
+/// @file
+/// Internal to dds/: RAII wrappers around the Fast DDS entities kneecosim uses, the QoS of every
+/// topic (docs/dds.md has the table), and the conversion between wire types and
+/// runtime/messages.h. This is the one header outside generated code that includes fastdds/;
+/// nothing outside dds/ includes it.
+
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+#include <functional>
+#include <map>
+#include <set>
+#include <string>
+
+#include "dds/dds_options.h"
+#include "idl/kneecosimPubSubTypes.h"
+#include "model/errors.h"
+#include "runtime/messages.h"
+
+namespace kneecosim::dds_internal {
+
+namespace fdds = eprosima::fastdds::dds;
+using ReturnCode_t = eprosima::fastrtps::types::ReturnCode_t;
+
+/// Topic names (docs/dds.md).
+inline constexpr const char* kAnnounceTopic = "kneecosim/announce";
+inline constexpr const char* kAnnounceAckTopic = "kneecosim/announce_ack";
+inline constexpr const char* kConfigTopic = "kneecosim/config";
+inline constexpr const char* kReadyTopic = "kneecosim/ready";
+inline constexpr const char* kGrantTopic = "kneecosim/grant";
+inline constexpr const char* kLeftLegStateTopic = "kneecosim/left_leg/state";
+inline constexpr const char* kRightLegStateTopic = "kneecosim/right_leg/state";
+inline constexpr const char* kCrankStateTopic = "kneecosim/crank/state";
+inline constexpr const char* kLeftLegRecordTopic = "kneecosim/left_leg/record";
+inline constexpr const char* kRightLegRecordTopic = "kneecosim/right_leg/record";
+inline constexpr const char* kCrankRecordTopic = "kneecosim/crank/record";
+inline constexpr const char* kDoneTopic = "kneecosim/done";
+inline constexpr const char* kAbortTopic = "kneecosim/abort";
+
+/// The state topic a role writes (read by the participants that need it).
+const char* StateTopic(Role role);
+/// The record topic a role writes (batches of its states, read by the orchestrator).
+const char* RecordTopic(Role role);
+
+/// Most steps in one record batch (the bound of the IDL sequence).
+inline constexpr std::size_t kMaxRecordBatch = 256;
+
+/// A writer that stops asserting liveliness for this long is lost (SPEC: a participant notices a
+/// lost orchestrator within 2 s).
+inline constexpr std::chrono::milliseconds kLivelinessLease{1000};
+inline constexpr std::chrono::milliseconds kLivelinessAnnouncement{200};
+/// A process whose DDS participant is silent for this long is lost (its endpoints unmatched).
+inline constexpr std::chrono::milliseconds kParticipantLease{1200};
+inline constexpr std::chrono::milliseconds kParticipantAnnouncement{250};
+
+/// The QoS of one topic's writers and readers. Always RELIABLE.
+struct EndpointQos {
+  bool transient_local = false;  ///< else VOLATILE
+  int keep_last_depth = 0;       ///< 0: KEEP_ALL
+  bool liveliness = false;       ///< AUTOMATIC liveliness with a kLivelinessLease lease
+};
+/// State and record topics: every sample of every step must arrive, none overwritten (KEEP_ALL);
+/// volatile because nobody publishes state before every reader has matched; liveliness so that
+/// a killed participant is noticed within kLivelinessLease.
+inline constexpr EndpointQos kStateQos{false, 0, true};
+/// Run configuration: durable so that start order does not matter.
+inline constexpr EndpointQos kConfigQos{true, 1, false};
+/// Grant: only the latest counts; durable and with liveliness (it is how participants watch the
+/// orchestrator).
+inline constexpr EndpointQos kGrantQos{true, 1, true};
+/// Announce, ack, ready: resent until answered, so a lost one costs a resend period only.
+inline constexpr EndpointQos kHandshakeQos{false, 16, false};
+/// Done: one per participant, durable.
+inline constexpr EndpointQos kDoneQos{true, 1, false};
+/// Abort: every one delivered.
+inline constexpr EndpointQos kAbortQos{false, 0, false};
+
+/// One DomainParticipant with one publisher and one subscriber, the transports of
+/// DdsOptions::transport, and the topics created on demand. Deletes everything it created.
+class Domain {
+ public:
+  Domain(const DdsOptions& options, const std::string& participant_name);
+  ~Domain();
+  Domain(const Domain&) = delete;
+  Domain& operator=(const Domain&) = delete;
+
+  /// The topic `name` of type PubSubType (created on first use).
+  template <class PubSubType>
+  fdds::Topic* GetTopic(const std::string& name) {
+    const auto it = topics_.find(name);
+    if (it != topics_.end()) return it->second;
+    fdds::TypeSupport type(new PubSubType());
+    if (!registered_types_.contains(type.get_type_name())) {
+      if (type.register_type(participant_) != ReturnCode_t::RETCODE_OK) {
+        throw ProtocolError("DDS: cannot register type " + type.get_type_name());
+      }
+      registered_types_.insert(type.get_type_name());
+    }
+    fdds::Topic* topic =
+        participant_->create_topic(name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+    if (topic == nullptr) throw ProtocolError("DDS: cannot create topic " + name);
+    topics_.emplace(name, topic);
+    return topic;
+  }
+
+  fdds::Publisher* publisher() const { return publisher_; }
+  fdds::Subscriber* subscriber() const { return subscriber_; }
+  fdds::DataWriterQos WriterQos(const EndpointQos& qos) const;
+  fdds::DataReaderQos ReaderQos(const EndpointQos& qos) const;
+  int domain_id() const { return domain_id_; }
+
+ private:
+  int domain_id_;
+  DdsTransport transport_;
+  fdds::DomainParticipant* participant_ = nullptr;
+  fdds::Publisher* publisher_ = nullptr;
+  fdds::Subscriber* subscriber_ = nullptr;
+  std::map<std::string, fdds::Topic*> topics_;
+  std::set<std::string> registered_types_;
+};
+
+/// A DataWriter of one topic that counts its matched readers. `on_change` (if set) is called
+/// from a Fast DDS thread whenever the match count changes.
+template <class PubSubType>
+class Writer final : public fdds::DataWriterListener {
+ public:
+  using Message = typename PubSubType::type;
+
+  Writer(Domain& domain, const std::string& topic, const EndpointQos& qos,
+         std::function<void()> on_change = {})
+      : domain_(domain), topic_(topic), on_change_(std::move(on_change)) {
+    writer_ = domain_.publisher()->create_datawriter(domain_.GetTopic<PubSubType>(topic),
+                                                     domain_.WriterQos(qos), this);
+    if (writer_ == nullptr) throw ProtocolError("DDS: cannot create a writer on " + topic);
+  }
+  ~Writer() override { domain_.publisher()->delete_datawriter(writer_); }
+  Writer(const Writer&) = delete;
+  Writer& operator=(const Writer&) = delete;
+
+  /// Throws ProtocolError naming the topic if Fast DDS refuses the sample.
+  void Write(Message& message) {
+    // DataWriter::write(void*) returns bool in Fast DDS 2.9.
+    if (!writer_->write(&message)) {
+      throw ProtocolError("DDS: write on " + topic_ +
+                          " failed (history full: a reader stopped acknowledging?)");
+    }
+  }
+  /// Readers currently matched.
+  int matched() const { return matched_.load(); }
+  /// True once every matched reader has acknowledged every sample, false on timeout.
+  bool WaitForAcknowledgments(std::chrono::milliseconds timeout) {
+    const eprosima::fastrtps::Duration_t duration(static_cast<double>(timeout.count()) / 1000.0);
+    return writer_->wait_for_acknowledgments(duration) == ReturnCode_t::RETCODE_OK;
+  }
+  const std::string& topic() const { return topic_; }
+
+  void on_publication_matched(fdds::DataWriter*,
+                              const fdds::PublicationMatchedStatus& status) override {
+    matched_ = status.current_count;
+    if (on_change_) on_change_();
+  }
+
+ private:
+  Domain& domain_;
+  std::string topic_;
+  std::function<void()> on_change_;
+  std::atomic<int> matched_{0};
+  fdds::DataWriter* writer_ = nullptr;
+};
+
+/// A DataReader of one topic: every valid sample goes to `on_sample` as soon as it arrives
+/// (from a Fast DDS thread; it must not block on DDS), match and liveliness changes to
+/// `on_change`.
+template <class PubSubType>
+class Reader final : public fdds::DataReaderListener {
+ public:
+  using Message = typename PubSubType::type;
+
+  Reader(Domain& domain, const std::string& topic, const EndpointQos& qos,
+         std::function<void(const Message&)> on_sample, std::function<void()> on_change = {})
+      : domain_(domain),
+        topic_(topic),
+        on_sample_(std::move(on_sample)),
+        on_change_(std::move(on_change)) {
+    reader_ = domain_.subscriber()->create_datareader(domain_.GetTopic<PubSubType>(topic),
+                                                      domain_.ReaderQos(qos), this);
+    if (reader_ == nullptr) throw ProtocolError("DDS: cannot create a reader on " + topic);
+  }
+  ~Reader() override { domain_.subscriber()->delete_datareader(reader_); }
+  Reader(const Reader&) = delete;
+  Reader& operator=(const Reader&) = delete;
+
+  /// Writers currently matched.
+  int matched() const { return matched_.load(); }
+  /// True if a writer was matched (or alive) and no writer is matched (or alive) any more: it
+  /// exited, was killed, or stopped asserting liveliness for kLivelinessLease.
+  bool WriterLost() const {
+    return (ever_matched_.load() && matched_.load() == 0) ||
+           (ever_alive_.load() && alive_.load() == 0);
+  }
+  const std::string& topic() const { return topic_; }
+
+  void on_data_available(fdds::DataReader* reader) override {
+    Message message;
+    fdds::SampleInfo info;
+    while (reader->take_next_sample(&message, &info) == ReturnCode_t::RETCODE_OK) {
+      if (info.valid_data) on_sample_(message);
+    }
+  }
+  void on_subscription_matched(fdds::DataReader*,
+                               const fdds::SubscriptionMatchedStatus& status) override {
+    matched_ = status.current_count;
+    if (status.current_count > 0) ever_matched_ = true;
+    if (on_change_) on_change_();
+  }
+  void on_liveliness_changed(fdds::DataReader*,
+                             const fdds::LivelinessChangedStatus& status) override {
+    alive_ = status.alive_count;
+    if (status.alive_count > 0) ever_alive_ = true;
+    if (on_change_) on_change_();
+  }
+
+ private:
+  Domain& domain_;
+  std::string topic_;
+  std::function<void(const Message&)> on_sample_;
+  std::function<void()> on_change_;
+  std::atomic<int> matched_{0}, alive_{0};
+  std::atomic<bool> ever_matched_{false}, ever_alive_{false};
+  fdds::DataReader* reader_ = nullptr;
+};
+
+// ---- Conversions between wire types and runtime/messages.h (exact: doubles are copied).
+
+using WireRunId = std::array<char, 64>;
+/// `run_id` NUL padded into the wire's char[64] (ValidateRunId has checked its length).
+void SetRunId(WireRunId& wire, const std::string& run_id);
+std::string GetRunId(const WireRunId& wire);
+
+RoleId ToWire(Role role);
+/// Throws ProtocolError on an enumerator this build does not know.
+Role FromWire(RoleId role);
+
+LegStateMsg ToWire(const LegState& state, const std::string& run_id);
+LegState FromWire(const LegStateMsg& message);
+CrankStateMsg ToWire(const CrankState& state, const std::string& run_id);
+CrankState FromWire(const CrankStateMsg& message);
+LegRecordEntry ToRecordEntry(const LegState& state);
+LegState FromRecordEntry(const LegRecordEntry& entry, Role role);
+CrankRecordEntry ToRecordEntry(const CrankState& state);
+CrankState FromRecordEntry(const CrankRecordEntry& entry);
+
+}  // namespace kneecosim::dds_internal

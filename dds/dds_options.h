@@ -1,0 +1,54 @@
+#pragma once
+/// @file
+/// What every kneecosim DDS process is told on its command line, and the identity a build
+/// announces to the others (protocol version, build id). No Fast DDS types here: everything
+/// that includes fastdds/ stays inside dds/*.cpp and dds/bus.h.
+
+#include <cstdint>
+#include <string>
+
+namespace kneecosim {
+
+/// Which Fast DDS transports a process uses.
+enum class DdsTransport {
+  kDefault,  ///< Fast DDS defaults: shared memory + UDPv4, data-sharing for bounded types
+  kShm,      ///< shared-memory transport only (builtin transports and data-sharing off)
+  kUdp,      ///< UDPv4 only (shared memory and data-sharing off)
+};
+
+/// "default", "shm" or "udp" -> DdsTransport; ConfigError naming the valid choices otherwise.
+DdsTransport ParseDdsTransport(const std::string& name);
+/// DdsTransport -> "default", "shm" or "udp".
+std::string DdsTransportName(DdsTransport transport);
+
+/// Options of one DDS process (participant or orchestrator).
+struct DdsOptions {
+  int domain_id = 0;
+  DdsTransport transport = DdsTransport::kDefault;
+  /// Orchestrator: this run's id. Participant: the run to join ("" joins the run of whichever
+  /// orchestrator acknowledges it first).
+  std::string run_id;
+  /// Orchestrator: how long to wait for the three participants. Participant: how long to wait
+  /// for an orchestrator to acknowledge it, send the configuration and start the run.
+  double join_timeout_s = 10.0;
+  /// Longest wait for the inputs of one step (participant) or one trajectory row (orchestrator).
+  double step_timeout_s = 10.0;
+};
+
+/// Version of the wire protocol (equals WIRE_PROTOCOL_VERSION in idl/kneecosim.idl).
+inline constexpr std::uint32_t kProtocolVersion = 1;
+
+/// Identifies the build (kneecosim version, git commit, IDL hash): the orchestrator refuses a
+/// participant of another build, whose numbers could differ in the last bit.
+std::string BuildId();
+
+/// Longest run id: the wire carries it in a char[64], NUL terminated.
+inline constexpr std::size_t kMaxRunIdLength = 63;
+
+/// Throws ConfigError unless `run_id` is 1..63 characters of [A-Za-z0-9._-].
+void ValidateRunId(const std::string& run_id);
+
+/// A run id unique on this host and domain: <host>-<pid>-<microseconds since epoch, hex>.
+std::string MakeRunId();
+
+}  // namespace kneecosim

@@ -1,0 +1,448 @@
+#include "dds/orchestrator_node.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <condition_variable>
+#include <deque>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <set>
+
+#include "config/scenario_loader.h"
+#include "dds/bus.h"
+#include "runtime/trajectory.h"
+
+namespace kneecosim {
+
+using namespace dds_internal;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+constexpr std::chrono::milliseconds kDoneTimeout{5000};
+
+std::chrono::milliseconds Seconds(double seconds) {
+  return std::chrono::milliseconds(static_cast<std::int64_t>(seconds * 1000.0));
+}
+
+/// One received announce.
+struct Announcement {
+  Role role;
+  std::string host;
+  std::int64_t pid;
+  std::uint32_t protocol_version;
+  std::string build_id;
+};
+
+std::string Describe(const std::string& host, std::int64_t pid) {
+  return fmt::format("{} pid {}", host, pid);
+}
+
+}  // namespace
+
+struct DdsOrchestrator::Impl {
+  Impl(const DdsOptions& options_in, const Scenario& scenario_in, std::int64_t window)
+      : options(options_in),
+        scenario(scenario_in),
+        grant_window(std::max<std::int64_t>(window, 1)),
+        domain(options, "kneecosim-orchestrator"),
+        config_writer(domain, kConfigTopic, kConfigQos),
+        ack_writer(domain, kAnnounceAckTopic, kHandshakeQos, Notifier()),
+        grant_writer(domain, kGrantTopic, kGrantQos, Notifier()),
+        abort_writer(domain, kAbortTopic, kAbortQos),
+        announce_reader(domain, kAnnounceTopic, kHandshakeQos,
+                        [this](const AnnounceMsg& m) { OnAnnounce(m); }),
+        ready_reader(domain, kReadyTopic, kHandshakeQos, [this](const ReadyMsg& m) { OnReady(m); }),
+        done_reader(domain, kDoneTopic, kDoneQos, [this](const StepDoneMsg& m) { OnDone(m); }),
+        abort_reader(domain, kAbortTopic, kAbortQos, [this](const AbortMsg& m) { OnAbort(m); }),
+        left_reader(
+            domain, kLeftLegRecordTopic, kStateQos, [this](const LegRecordMsg& m) { OnRecord(m); },
+            Notifier()),
+        right_reader(
+            domain, kRightLegRecordTopic, kStateQos, [this](const LegRecordMsg& m) { OnRecord(m); },
+            Notifier()),
+        crank_reader(
+            domain, kCrankRecordTopic, kStateQos, [this](const CrankRecordMsg& m) { OnRecord(m); },
+            Notifier()) {
+    RunConfigMsg config;
+    SetRunId(config.run_id(), options.run_id);
+    config.step(-1);
+    config.protocol_version(kProtocolVersion);
+    config.build_id(BuildId());
+    config.step_count(scenario.StepCount());
+    config.scenario_json(ScenarioToJson(scenario));
+    config_writer.Write(config);
+  }
+
+  std::function<void()> Notifier() {
+    return [this] {
+      std::lock_guard lock(mutex);
+      ++events;
+      changed.notify_all();
+    };
+  }
+
+  // ---- Listener callbacks (Fast DDS threads).
+
+  bool OursLocked(const WireRunId& wire) {
+    if (GetRunId(wire) == options.run_id) return true;
+    ++foreign_samples;
+    return false;
+  }
+
+  void OnAnnounce(const AnnounceMsg& m) {
+    std::lock_guard lock(mutex);
+    const std::string requested = GetRunId(m.run_id());
+    if (!requested.empty() && requested != options.run_id) {
+      ++foreign_samples;
+      return;
+    }
+    announces.push_back(Announcement{FromWire(m.role()), m.host().to_string(), m.pid(),
+                                     m.protocol_version(), m.build_id().to_string()});
+    ++events;
+    changed.notify_all();
+  }
+
+  void OnReady(const ReadyMsg& m) {
+    std::lock_guard lock(mutex);
+    if (!OursLocked(m.run_id())) return;
+    ready.insert({FromWire(m.role()), Describe(m.host().to_string(), m.pid())});
+    ++events;
+    changed.notify_all();
+  }
+
+  void OnDone(const StepDoneMsg& m) {
+    std::lock_guard lock(mutex);
+    if (!OursLocked(m.run_id())) return;
+    done.insert(FromWire(m.role()));
+    ++events;
+    changed.notify_all();
+  }
+
+  void OnAbort(const AbortMsg& m) {
+    std::lock_guard lock(mutex);
+    if (GetRunId(m.run_id()) != options.run_id || m.origin().to_string() == "orchestrator") return;
+    if (!abort_reason) {
+      abort_reason = fmt::format("{} aborted run {} at step {}: {}", m.origin().to_string(),
+                                 options.run_id, m.step(), m.reason().to_string());
+    }
+    ++events;
+    changed.notify_all();
+  }
+
+  void OnRecord(const LegRecordMsg& m) {
+    const Role role = FromWire(m.role());
+    std::lock_guard lock(mutex);
+    if (!OursLocked(m.run_id())) return;
+    for (const LegRecordEntry& entry : m.entries()) inbox.push_back(FromRecordEntry(entry, role));
+    Recorded(role, m.step());
+  }
+
+  void OnRecord(const CrankRecordMsg& m) {
+    std::lock_guard lock(mutex);
+    if (!OursLocked(m.run_id())) return;
+    for (const CrankRecordEntry& entry : m.entries()) inbox.push_back(FromRecordEntry(entry));
+    Recorded(Role::kCrank, m.step());
+  }
+
+  /// `role` has sent its states up to `step` (lock held).
+  void Recorded(Role role, std::int64_t step) {
+    auto& latest = latest_step[role];
+    latest = std::max(latest, step);
+    // Wake the main thread only once row `wake_row` is complete (samples of one writer arrive
+    // in order): it regrants every half window, so it wakes once per half window, not three
+    // times per step, leaving the two cores to the participants.
+    if (latest_step.size() == 3 &&
+        std::all_of(latest_step.begin(), latest_step.end(),
+                    [&](const auto& entry) { return entry.second >= wake_row; })) {
+      ++events;
+      changed.notify_all();
+    }
+  }
+
+  // ---- The main thread.
+
+  const Reader<LegRecordMsgPubSubType>* LegReader(Role role) const {
+    return role == Role::kLeftLeg ? &left_reader : &right_reader;
+  }
+  bool StateWriterLost(Role role) const {
+    return role == Role::kCrank ? crank_reader.WriterLost() : LegReader(role)->WriterLost();
+  }
+
+  /// A joined participant whose state writer disappeared before it was done (lock held).
+  std::optional<Role> LostParticipant() const {
+    for (const auto& [role, participant] : joined) {
+      // A participant whose last sample is in has nothing more to give: its exit is no loss.
+      const auto latest = latest_step.find(role);
+      const bool finished = done.contains(role) ||
+                            (latest != latest_step.end() && latest->second >= scenario.StepCount());
+      if (!finished && StateWriterLost(role)) return role;
+    }
+    return std::nullopt;
+  }
+
+  void ThrowIfOver() const {
+    if (stop_reason) throw ProtocolError(*stop_reason);
+    if (abort_reason) throw ProtocolError(*abort_reason);
+    if (const auto lost = LostParticipant()) {
+      const JoinedParticipant& p = joined.at(*lost);
+      throw ProtocolError(fmt::format(
+          "lost {} ({}): it left or was silent for its {} ms lease (it exited or was killed); "
+          "run {} stopped",
+          RoleName(*lost), Describe(p.host, p.pid), kParticipantLease.count(), options.run_id));
+    }
+  }
+
+  void Acknowledge(const Announcement& a, bool accepted, const std::string& reason) {
+    AnnounceAckMsg ack;
+    SetRunId(ack.run_id(), options.run_id);
+    ack.step(-1);
+    ack.role(ToWire(a.role));
+    ack.host(a.host);
+    ack.pid(static_cast<std::int32_t>(a.pid));
+    ack.accepted(accepted);
+    ack.reason(reason.substr(0, 1000));
+    ack_writer.Write(ack);
+  }
+
+  /// Answers announces (lock NOT held). While joining, a refused participant fails the run;
+  /// once stepping, a late duplicate is only refused.
+  void HandleAnnouncements(std::deque<Announcement> pending, bool joining) {
+    std::optional<std::string> failure;
+    for (const Announcement& a : pending) {
+      const std::string who = fmt::format("{} ({})", RoleName(a.role), Describe(a.host, a.pid));
+      if (a.protocol_version != kProtocolVersion || a.build_id != BuildId()) {
+        const std::string reason = fmt::format(
+            "{} speaks protocol {} (build {}), the orchestrator of run {} protocol {} (build {})",
+            who, a.protocol_version, a.build_id, options.run_id, kProtocolVersion, BuildId());
+        Acknowledge(a, false, reason);
+        if (joining && !failure) failure = reason;
+        continue;
+      }
+      const auto it = joined.find(a.role);
+      if (it == joined.end() && joining) {
+        joined.emplace(a.role, JoinedParticipant{a.role, a.host, a.pid});
+        Acknowledge(a, true, "");
+      } else if (it != joined.end() && it->second.host == a.host && it->second.pid == a.pid) {
+        Acknowledge(a, true, "");  // a resend crossed our acknowledgement
+      } else {
+        const std::string first =
+            it == joined.end() ? "none" : Describe(it->second.host, it->second.pid);
+        const std::string reason =
+            fmt::format("two {} participants for run {}: {} and {}; exactly one per role",
+                        RoleName(a.role), options.run_id, first, Describe(a.host, a.pid));
+        Acknowledge(a, false, reason);
+        if (joining && !failure) failure = reason + "; the run does not start";
+      }
+    }
+    if (failure) throw ProtocolError(*failure);
+  }
+
+  /// What Join still waits for, or "" (lock held).
+  std::string JoinMissing() const {
+    std::vector<std::string> missing, not_ready;
+    for (const Role role : kAllRoles) {
+      const auto it = joined.find(role);
+      if (it == joined.end()) {
+        missing.push_back(RoleName(role));
+      } else if (!ready.contains({role, Describe(it->second.host, it->second.pid)})) {
+        not_ready.push_back(RoleName(role));
+      }
+    }
+    if (!missing.empty()) return fmt::format("missing {}", fmt::join(missing, ", "));
+    if (!not_ready.empty()) return fmt::format("not ready: {}", fmt::join(not_ready, ", "));
+    for (const Role role : kAllRoles) {
+      const int matched =
+          role == Role::kCrank ? crank_reader.matched() : LegReader(role)->matched();
+      if (matched < 1) return fmt::format("reader of {} has no writer", RecordTopic(role));
+    }
+    if (grant_writer.matched() < 3) {
+      return fmt::format("writer of {} has {} of 3 readers", kGrantTopic, grant_writer.matched());
+    }
+    return "";
+  }
+
+  std::vector<JoinedParticipant> Join() {
+    const auto deadline = Clock::now() + Seconds(options.join_timeout_s);
+    std::unique_lock lock(mutex);
+    while (true) {
+      std::deque<Announcement> pending;
+      pending.swap(announces);
+      if (!pending.empty()) {
+        lock.unlock();
+        HandleAnnouncements(std::move(pending), true);
+        lock.lock();
+        continue;
+      }
+      ThrowIfOver();
+      if (JoinMissing().empty()) break;
+      const std::uint64_t seen = events;
+      if (!changed.wait_until(lock, deadline, [&] { return events != seen || stop_reason; })) {
+        if (!announces.empty()) continue;
+        throw ProtocolError(fmt::format(
+            "join timeout: after {} s run {} on DDS domain {} is {} (start "
+            "kneecosim-left-leg, kneecosim-right-leg and kneecosim-crank with --domain {})",
+            options.join_timeout_s, options.run_id, options.domain_id, JoinMissing(),
+            options.domain_id));
+      }
+    }
+    std::vector<JoinedParticipant> participants;
+    for (const Role role : kAllRoles) participants.push_back(joined.at(role));
+    return participants;
+  }
+
+  void Grant(std::int64_t until_step) {
+    StepGrantMsg grant;
+    SetRunId(grant.run_id(), options.run_id);
+    grant.granted_until_step(until_step);
+    grant_writer.Write(grant);
+    ++grants;
+  }
+
+  SteppingStats Step(const RowSink& sink, const ProgressCallback& progress) {
+    const std::int64_t step_count = scenario.StepCount();
+    const std::int64_t last_step = step_count - 1;
+    TrajectoryAssembler assembler(scenario, sink);
+    const auto start = Clock::now();
+    std::int64_t granted = std::min(grant_window - 1, last_step);
+    Grant(granted);
+    std::int64_t reported = 0;
+    auto progress_deadline = Clock::now() + Seconds(options.step_timeout_s);
+    std::vector<Sample> arrived;
+    std::unique_lock lock(mutex);
+    while (true) {
+      arrived.swap(inbox);
+      std::deque<Announcement> pending;
+      pending.swap(announces);
+      lock.unlock();
+      const std::int64_t before = assembler.next_step();
+      for (const Sample& sample : arrived) assembler.Add(sample);
+      arrived.clear();
+      if (!pending.empty()) HandleAnnouncements(std::move(pending), false);
+      const std::int64_t next = assembler.next_step();
+      if (next != before) progress_deadline = Clock::now() + Seconds(options.step_timeout_s);
+      if (next > step_count) break;
+      // Keep the grant a window ahead of the last complete row; regrant every half window so
+      // the grant costs one sample per window/2 steps.
+      if (granted < last_step && next - 1 + grant_window / 2 >= granted) {
+        granted = std::min(next - 1 + grant_window, last_step);
+        Grant(granted);
+      }
+      if (progress && next - reported >= 256) {
+        reported = next;
+        progress(next);
+      }
+      lock.lock();
+      ThrowIfOver();
+      wake_row = granted < last_step ? std::max(next, granted - grant_window / 2 + 1) : step_count;
+      const std::uint64_t seen = events;
+      if (!changed.wait_until(lock, progress_deadline,
+                              [&] { return events != seen || stop_reason || abort_reason; }) &&
+          inbox.empty()) {
+        std::vector<std::string> missing;
+        for (const Role role : kAllRoles) {
+          const auto it = latest_step.find(role);
+          if (it == latest_step.end() || it->second < next) missing.push_back(RoleName(role));
+        }
+        throw ProtocolError(
+            fmt::format("no progress for {} s in run {}: trajectory row {} lacks the sample of {}",
+                        options.step_timeout_s, options.run_id, next, fmt::join(missing, ", ")));
+      }
+    }
+    const std::chrono::duration<double> elapsed = Clock::now() - start;
+    if (progress) progress(step_count);
+
+    // Every row is in; the participants' done only confirms they ended their loop.
+    lock.lock();
+    changed.wait_until(lock, Clock::now() + kDoneTimeout, [&] { return done.size() == 3; });
+    if (done.size() != 3) {
+      std::vector<std::string> missing;
+      for (const Role role : kAllRoles) {
+        if (!done.contains(role)) missing.push_back(RoleName(role));
+      }
+      fmt::print(stderr,
+                 "kneecosim-orchestrator: warning: every row recorded, but no done from {}\n",
+                 fmt::join(missing, ", "));
+    }
+    return {step_count, elapsed.count()};
+  }
+
+  void Abort(const std::string& reason) {
+    try {
+      AbortMsg message;
+      SetRunId(message.run_id(), options.run_id);
+      message.step(-1);
+      message.origin("orchestrator");
+      message.reason(reason.substr(0, 1000));
+      abort_writer.Write(message);
+      abort_writer.WaitForAcknowledgments(std::chrono::milliseconds(1000));
+    } catch (const std::exception&) {
+      // Best effort: participants also notice the orchestrator's liveliness ending.
+    }
+  }
+
+  const DdsOptions options;
+  const Scenario scenario;
+  const std::int64_t grant_window;
+  std::map<Role, JoinedParticipant> joined;  // main thread only
+  std::int64_t grants = 0;                   // main thread only
+
+  // Shared with the listener threads, guarded by `mutex`.
+  mutable std::mutex mutex;
+  std::condition_variable changed;
+  std::uint64_t events = 0;
+  std::deque<Announcement> announces;
+  std::set<std::pair<Role, std::string>> ready;
+  std::set<Role> done;
+  std::vector<Sample> inbox;
+  std::map<Role, std::int64_t> latest_step;
+  std::int64_t wake_row = 0;
+  std::optional<std::string> abort_reason, stop_reason;
+  std::int64_t foreign_samples = 0;
+
+  // DDS entities: declared after the state their listeners touch, so they are destroyed first.
+  Domain domain;
+  Writer<RunConfigMsgPubSubType> config_writer;
+  Writer<AnnounceAckMsgPubSubType> ack_writer;
+  Writer<StepGrantMsgPubSubType> grant_writer;
+  Writer<AbortMsgPubSubType> abort_writer;
+  Reader<AnnounceMsgPubSubType> announce_reader;
+  Reader<ReadyMsgPubSubType> ready_reader;
+  Reader<StepDoneMsgPubSubType> done_reader;
+  Reader<AbortMsgPubSubType> abort_reader;
+  // The record topics: every participant's states, in batches.
+  Reader<LegRecordMsgPubSubType> left_reader;
+  Reader<LegRecordMsgPubSubType> right_reader;
+  Reader<CrankRecordMsgPubSubType> crank_reader;
+};
+
+DdsOrchestrator::DdsOrchestrator(const DdsOptions& options, const Scenario& scenario,
+                                 std::int64_t grant_window) {
+  ValidateRunId(options.run_id);
+  impl_ = std::make_unique<Impl>(options, scenario, grant_window);
+}
+
+DdsOrchestrator::~DdsOrchestrator() = default;
+
+std::vector<JoinedParticipant> DdsOrchestrator::Join() { return impl_->Join(); }
+
+SteppingStats DdsOrchestrator::Step(const RowSink& sink, const ProgressCallback& progress) {
+  return impl_->Step(sink, progress);
+}
+
+void DdsOrchestrator::Abort(const std::string& reason) { impl_->Abort(reason); }
+
+void DdsOrchestrator::RequestStop(const std::string& reason) {
+  std::lock_guard lock(impl_->mutex);
+  if (!impl_->stop_reason) impl_->stop_reason = reason;
+  impl_->changed.notify_all();
+}
+
+OrchestratorCounters DdsOrchestrator::counters() const {
+  std::lock_guard lock(impl_->mutex);
+  return {impl_->foreign_samples, impl_->grants};
+}
+
+}  // namespace kneecosim

@@ -1,0 +1,64 @@
+#pragma once
+/// @file
+/// The orchestrator's DDS side. It publishes the run configuration (durable), acknowledges
+/// exactly one participant per role (checking protocol version and build id), waits until all
+/// three are ready, then grants steps a window ahead and records the state samples into
+/// trajectory rows. It is not on the critical path: participants advance as soon as they hold
+/// their inputs, and the orchestrator only keeps the grant `grant_window` steps ahead of the
+/// last complete row.
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "dds/dds_options.h"
+#include "runtime/lockstep.h"
+#include "runtime/scenario.h"
+
+namespace kneecosim {
+
+/// A participant that joined the run.
+struct JoinedParticipant {
+  Role role;
+  std::string host;
+  std::int64_t pid;
+};
+
+/// Counters for run.json.
+struct OrchestratorCounters {
+  std::int64_t foreign_samples = 0;  ///< samples of other runs ignored
+  std::int64_t grants = 0;           ///< grant samples published
+};
+
+class DdsOrchestrator {
+ public:
+  /// Creates the DDS entities and publishes the run configuration. `options.run_id` must be set.
+  DdsOrchestrator(const DdsOptions& options, const Scenario& scenario, std::int64_t grant_window);
+  ~DdsOrchestrator();
+  DdsOrchestrator(const DdsOrchestrator&) = delete;
+  DdsOrchestrator& operator=(const DdsOrchestrator&) = delete;
+
+  /// Waits up to options.join_timeout_s for exactly one participant of each role, ready and
+  /// matched. Throws ProtocolError naming the missing roles, a duplicate role (both processes),
+  /// or a participant of another protocol version or build.
+  std::vector<JoinedParticipant> Join();
+
+  /// Steps the run (after Join): every row, in step order, to `sink`. Throws ProtocolError on a
+  /// participant's abort, a lost participant, or no progress for options.step_timeout_s.
+  SteppingStats Step(const RowSink& sink, const ProgressCallback& progress);
+
+  /// Tells every participant the run is over (bounded wait for acknowledgement; never throws).
+  void Abort(const std::string& reason);
+
+  /// Thread-safe: makes the current (or next) wait throw ProtocolError(reason).
+  void RequestStop(const std::string& reason);
+
+  OrchestratorCounters counters() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace kneecosim

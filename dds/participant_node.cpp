@@ -1,0 +1,527 @@
+#include "dds/participant_node.h"
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <condition_variable>
+#include <limits>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <vector>
+
+#include "config/scenario_loader.h"
+#include "dds/bus.h"
+#include "runtime/participant_runner.h"
+
+namespace kneecosim {
+
+using namespace dds_internal;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+/// How often an unanswered announce or ready is resent.
+constexpr std::chrono::milliseconds kResendPeriod{200};
+/// How long a finishing participant waits for its last samples to be acknowledged.
+constexpr std::chrono::milliseconds kFinalAckTimeout{5000};
+/// A step beyond any run: "not waiting for a grant".
+constexpr std::int64_t kNoStep = std::numeric_limits<std::int64_t>::max();
+/// Steps per record batch: the orchestrator receives one sample per batch, not one per step.
+constexpr std::size_t kRecordBatch = 32;
+static_assert(kRecordBatch <= kMaxRecordBatch);
+
+std::chrono::milliseconds Seconds(double seconds) {
+  return std::chrono::milliseconds(static_cast<std::int64_t>(seconds * 1000.0));
+}
+
+std::string LocalHostName() {
+  std::array<char, 256> host{};
+  if (gethostname(host.data(), host.size() - 1) != 0) return "unknown-host";
+  return host.data();
+}
+
+/// The acknowledgement of this process's announce.
+struct Acknowledgement {
+  std::string run_id;
+  bool accepted = false;
+  std::string reason;
+};
+
+/// A received run configuration.
+struct ReceivedConfig {
+  std::uint32_t protocol_version = 0;
+  std::string build_id;
+  std::int64_t step_count = 0;
+  std::string scenario_json;
+};
+
+/// The roles whose state a role reads.
+std::vector<Role> InputRoles(Role role) {
+  switch (role) {
+    case Role::kLeftLeg:
+      return {Role::kCrank};
+    case Role::kRightLeg:
+      return {Role::kLeftLeg, Role::kCrank};
+    case Role::kCrank:
+      return {Role::kLeftLeg, Role::kRightLeg};
+  }
+  return {};
+}
+
+/// Readers of a role's state: the other participants that read it (the orchestrator reads the
+/// record topic instead).
+int StateReaderCount(Role role) {
+  int count = 0;
+  for (const Role other : kAllRoles) {
+    if (other == role) continue;
+    const std::vector<Role> inputs = InputRoles(other);
+    if (std::find(inputs.begin(), inputs.end(), role) != inputs.end()) ++count;
+  }
+  return count;
+}
+
+}  // namespace
+
+struct DdsParticipantNode::Impl : ParticipantEndpoint {
+  Impl(Role role_in, const DdsOptions& options_in)
+      : role(role_in),
+        options(options_in),
+        host(LocalHostName()),
+        pid(getpid()),
+        domain(options, "kneecosim-" + RoleName(role)),
+        announce_writer(domain, kAnnounceTopic, kHandshakeQos),
+        ready_writer(domain, kReadyTopic, kHandshakeQos, Notifier()),
+        done_writer(domain, kDoneTopic, kDoneQos),
+        abort_writer(domain, kAbortTopic, kAbortQos),
+        ack_reader(domain, kAnnounceAckTopic, kHandshakeQos,
+                   [this](const AnnounceAckMsg& m) { OnAck(m); }),
+        config_reader(domain, kConfigTopic, kConfigQos,
+                      [this](const RunConfigMsg& m) { OnConfig(m); }),
+        grant_reader(
+            domain, kGrantTopic, kGrantQos, [this](const StepGrantMsg& m) { OnGrant(m); },
+            Notifier()),
+        abort_reader(domain, kAbortTopic, kAbortQos, [this](const AbortMsg& m) { OnAbort(m); }) {
+    if (role == Role::kCrank) {
+      crank_writer = std::make_unique<Writer<CrankStateMsgPubSubType>>(domain, StateTopic(role),
+                                                                       kStateQos, Notifier());
+      crank_record_writer = std::make_unique<Writer<CrankRecordMsgPubSubType>>(
+          domain, RecordTopic(role), kStateQos, Notifier());
+    } else {
+      leg_writer = std::make_unique<Writer<LegStateMsgPubSubType>>(domain, StateTopic(role),
+                                                                   kStateQos, Notifier());
+      leg_record_writer = std::make_unique<Writer<LegRecordMsgPubSubType>>(
+          domain, RecordTopic(role), kStateQos, Notifier());
+      leg_record.role(ToWire(role));
+    }
+    for (const Role input : InputRoles(role)) {
+      if (input == Role::kCrank) {
+        crank_reader = std::make_unique<Reader<CrankStateMsgPubSubType>>(
+            domain, StateTopic(input), kStateQos,
+            [this](const CrankStateMsg& m) { OnState(GetRunId(m.run_id()), FromWire(m)); },
+            Notifier());
+      } else {
+        leg_readers[input] = std::make_unique<Reader<LegStateMsgPubSubType>>(
+            domain, StateTopic(input), kStateQos,
+            [this](const LegStateMsg& m) { OnState(GetRunId(m.run_id()), FromWire(m)); },
+            Notifier());
+      }
+    }
+  }
+
+  std::function<void()> Notifier() {
+    return [this] {
+      std::lock_guard lock(mutex);
+      changed.notify_all();
+    };
+  }
+
+  // ---- Listener callbacks (Fast DDS threads).
+
+  void OnAck(const AnnounceAckMsg& m) {
+    if (FromWire(m.role()) != role || m.pid() != pid || m.host().to_string() != host) return;
+    std::lock_guard lock(mutex);
+    const std::string ack_run = GetRunId(m.run_id());
+    if (!options.run_id.empty() && ack_run != options.run_id) {
+      ++foreign_samples;
+      return;
+    }
+    if (!acknowledgement) {
+      acknowledgement = Acknowledgement{ack_run, m.accepted(), m.reason().to_string()};
+    }
+    changed.notify_all();
+  }
+
+  void OnConfig(const RunConfigMsg& m) {
+    std::lock_guard lock(mutex);
+    configs[GetRunId(m.run_id())] = ReceivedConfig{m.protocol_version(), m.build_id().to_string(),
+                                                   m.step_count(), m.scenario_json()};
+    changed.notify_all();
+  }
+
+  void OnGrant(const StepGrantMsg& m) {
+    std::lock_guard lock(mutex);
+    if (run_id.empty() || GetRunId(m.run_id()) != run_id) {
+      ++foreign_samples;
+      return;
+    }
+    granted_until_step = std::max(granted_until_step, m.granted_until_step());
+    if (granted_until_step >= awaited_grant) changed.notify_all();
+  }
+
+  void OnAbort(const AbortMsg& m) {
+    std::lock_guard lock(mutex);
+    if (run_id.empty() || GetRunId(m.run_id()) != run_id) return;
+    if (!abort_reason) {
+      abort_reason = fmt::format("run {} aborted by {}: {}", run_id, m.origin().to_string(),
+                                 m.reason().to_string());
+    }
+    changed.notify_all();
+  }
+
+  void OnState(const std::string& sample_run_id, Sample sample) {
+    std::lock_guard lock(mutex);
+    if (run_id.empty() || sample_run_id != run_id) {
+      ++foreign_samples;
+      return;
+    }
+    const InputKey key{RoleOf(sample), StepOf(sample)};
+    inbox.push_back(std::move(sample));
+    // Wake the stepping thread only for the last input it waits for: on two cores every
+    // needless wake-up is a context switch taken from the critical path.
+    const auto it = std::find(awaited.begin(), awaited.end(), key);
+    if (it != awaited.end()) {
+      awaited.erase(it);
+      if (awaited.empty()) changed.notify_all();
+    }
+  }
+
+  // ---- The main thread.
+
+  /// Throws if the run cannot go on (lock held).
+  void ThrowIfOver() const {
+    if (stop_reason) throw ProtocolError(*stop_reason);
+    if (abort_reason) throw ProtocolError(*abort_reason);
+    if (watching_orchestrator && grant_reader.WriterLost()) {
+      throw ProtocolError(fmt::format(
+          "{}: orchestrator lost: the orchestrator of run {} on DDS domain {} left or was silent "
+          "for its {} ms lease (it exited or was killed); giving up",
+          RoleName(role), run_id, options.domain_id, kParticipantLease.count()));
+    }
+  }
+
+  AnnounceMsg MakeAnnounce() const {
+    AnnounceMsg m;
+    SetRunId(m.run_id(), options.run_id);
+    m.step(-1);
+    m.role(ToWire(role));
+    m.host(host);
+    m.pid(pid);
+    m.protocol_version(kProtocolVersion);
+    m.build_id(BuildId());
+    return m;
+  }
+
+  /// Announces until acknowledged; returns the run id the orchestrator gave.
+  void Announce() {
+    AnnounceMsg announce = MakeAnnounce();
+    const auto deadline = Clock::now() + Seconds(options.join_timeout_s);
+    std::unique_lock lock(mutex);
+    while (!acknowledgement) {
+      ThrowIfOver();
+      if (Clock::now() >= deadline) {
+        throw ProtocolError(fmt::format(
+            "{}: no orchestrator acknowledged it on DDS domain {}{} within {} s; start "
+            "kneecosim-orchestrator with the same --domain",
+            RoleName(role), options.domain_id,
+            options.run_id.empty() ? "" : " for run " + options.run_id, options.join_timeout_s));
+      }
+      lock.unlock();
+      announce_writer.Write(announce);
+      lock.lock();
+      changed.wait_until(lock, std::min(deadline, Clock::now() + kResendPeriod),
+                         [&] { return acknowledgement || stop_reason; });
+    }
+    if (!acknowledgement->accepted) {
+      throw ProtocolError(fmt::format("{}: the orchestrator of run {} refused it: {}",
+                                      RoleName(role), acknowledgement->run_id,
+                                      acknowledgement->reason));
+    }
+    run_id = acknowledgement->run_id;
+    watching_orchestrator = true;
+  }
+
+  ReceivedConfig AwaitConfig() {
+    const auto deadline = Clock::now() + Seconds(options.join_timeout_s);
+    std::unique_lock lock(mutex);
+    while (!configs.contains(run_id)) {
+      ThrowIfOver();
+      if (changed.wait_until(lock, deadline) == std::cv_status::timeout &&
+          !configs.contains(run_id)) {
+        throw ProtocolError(
+            fmt::format("{}: acknowledged for run {} but no run configuration "
+                        "arrived within {} s",
+                        RoleName(role), run_id, options.join_timeout_s));
+      }
+    }
+    ReceivedConfig config = configs.at(run_id);
+    if (config.protocol_version != kProtocolVersion || config.build_id != BuildId()) {
+      throw ProtocolError(fmt::format(
+          "{}: run {} speaks protocol {} (build {}), this participant protocol {} (build {})",
+          RoleName(role), run_id, config.protocol_version, config.build_id, kProtocolVersion,
+          BuildId()));
+    }
+    return config;
+  }
+
+  /// The first endpoint that has not matched every peer it needs, or "" when all have.
+  std::string Unmatched() const {
+    const int expected = StateReaderCount(role);
+    const int state_readers = leg_writer ? leg_writer->matched() : crank_writer->matched();
+    if (state_readers < expected) {
+      return fmt::format("writer of {} has {} of {} readers", StateTopic(role), state_readers,
+                         expected);
+    }
+    const int record_readers =
+        leg_record_writer ? leg_record_writer->matched() : crank_record_writer->matched();
+    if (record_readers < 1) return fmt::format("writer of {} has no reader", RecordTopic(role));
+    if (crank_reader && crank_reader->matched() < 1) {
+      return fmt::format("reader of {} has no writer", crank_reader->topic());
+    }
+    for (const auto& [input, reader] : leg_readers) {
+      if (reader->matched() < 1) return fmt::format("reader of {} has no writer", reader->topic());
+    }
+    if (grant_reader.matched() < 1) return fmt::format("reader of {} has no writer", kGrantTopic);
+    if (ready_writer.matched() < 1) return fmt::format("writer of {} has no reader", kReadyTopic);
+    return "";
+  }
+
+  /// Waits until every endpoint is matched, then sends ready until the first grant arrives.
+  void AwaitStart() {
+    const auto deadline = Clock::now() + Seconds(options.join_timeout_s);
+    std::unique_lock lock(mutex);
+    while (!Unmatched().empty()) {
+      ThrowIfOver();
+      if (changed.wait_until(lock, deadline) == std::cv_status::timeout && !Unmatched().empty()) {
+        throw ProtocolError(fmt::format(
+            "{}: not every peer of run {} was discovered within {} s: {} (is every participant "
+            "running on DDS domain {} with the same --dds-transport?)",
+            RoleName(role), run_id, options.join_timeout_s, Unmatched(), options.domain_id));
+      }
+    }
+    ReadyMsg ready;
+    SetRunId(ready.run_id(), run_id);
+    ready.step(-1);
+    ready.role(ToWire(role));
+    ready.host(host);
+    ready.pid(pid);
+    while (granted_until_step < -1) {
+      ThrowIfOver();
+      if (Clock::now() >= deadline) {
+        throw ProtocolError(
+            fmt::format("{}: ready for run {} but the orchestrator did not start it within {} s",
+                        RoleName(role), run_id, options.join_timeout_s));
+      }
+      lock.unlock();
+      ready_writer.Write(ready);
+      lock.lock();
+      changed.wait_until(lock, std::min(deadline, Clock::now() + kResendPeriod), [&] {
+        return granted_until_step >= -1 || stop_reason || abort_reason || grant_reader.WriterLost();
+      });
+    }
+  }
+
+  // ---- ParticipantEndpoint
+
+  void Publish(std::span<const Sample> samples) override {
+    for (const Sample& sample : samples) {
+      const std::int64_t step = StepOf(sample);
+      std::size_t batched = 0;
+      if (const auto* leg = std::get_if<LegState>(&sample)) {
+        LegStateMsg message = ToWire(*leg, run_id);
+        leg_writer->Write(message);
+        if (step >= 0) leg_record.entries().push_back(ToRecordEntry(*leg));
+        batched = leg_record.entries().size();
+      } else {
+        const auto& crank = std::get<CrankState>(sample);
+        CrankStateMsg message = ToWire(crank, run_id);
+        crank_writer->Write(message);
+        if (step >= 0) crank_record.entries().push_back(ToRecordEntry(crank));
+        batched = crank_record.entries().size();
+      }
+      last_published_step = step;
+      if (batched >= kRecordBatch || step >= step_count) FlushRecord();
+    }
+  }
+
+  bool RecordPending() const {
+    return !leg_record.entries().empty() || !crank_record.entries().empty();
+  }
+
+  /// Sends the batched states to the orchestrator (main thread, `mutex` not held).
+  void FlushRecord() {
+    if (leg_record_writer && !leg_record.entries().empty()) {
+      SetRunId(leg_record.run_id(), run_id);
+      leg_record.step(leg_record.entries().back().step());
+      leg_record_writer->Write(leg_record);
+      leg_record.entries().clear();
+    }
+    if (crank_record_writer && !crank_record.entries().empty()) {
+      SetRunId(crank_record.run_id(), run_id);
+      crank_record.step(crank_record.entries().back().step());
+      crank_record_writer->Write(crank_record);
+      crank_record.entries().clear();
+    }
+  }
+
+  void AwaitInputs(std::int64_t step, std::span<const InputKey> keys, InputStore& store) override {
+    const auto deadline = Clock::now() + Seconds(options.step_timeout_s);
+    std::vector<Sample> arrived;
+    std::unique_lock lock(mutex);
+    while (true) {
+      arrived.swap(inbox);
+      for (const Sample& sample : arrived) store.Insert(sample);
+      arrived.clear();
+      ThrowIfOver();
+      awaited.clear();
+      for (const InputKey& key : keys) {
+        if (!store.Contains(key)) awaited.push_back(key);
+      }
+      if (granted_until_step >= step && awaited.empty()) return;
+      if (granted_until_step < step && RecordPending()) {
+        // The orchestrator grants further once it has recorded these steps.
+        lock.unlock();
+        FlushRecord();
+        lock.lock();
+        continue;
+      }
+      awaited_grant = step;
+      const bool woken = changed.wait_until(lock, deadline, [&] {
+        return (awaited.empty() && granted_until_step >= step) || stop_reason || abort_reason ||
+               grant_reader.WriterLost();
+      });
+      if (woken) continue;
+      for (const Sample& sample : inbox) store.Insert(sample);
+      inbox.clear();
+      awaited.clear();
+      awaited_grant = kNoStep;
+      if (granted_until_step >= step && store.ContainsAll(keys)) return;
+      const std::optional<InputKey> missing = store.FirstMissing(keys);
+      throw ProtocolError(
+          fmt::format("{}: waited {} s for step {} of run {}: missing {}", RoleName(role),
+                      options.step_timeout_s, step, run_id,
+                      missing ? DescribeKey(*missing)
+                              : fmt::format("the orchestrator's grant (granted until step {})",
+                                            granted_until_step)));
+    }
+  }
+
+  void PublishAbort(const std::string& reason) {
+    if (run_id.empty()) return;
+    AbortMsg message;
+    SetRunId(message.run_id(), run_id);
+    message.step(last_published_step);
+    message.origin(RoleName(role));
+    message.reason(reason.substr(0, 1000));
+    try {
+      abort_writer.Write(message);
+      abort_writer.WaitForAcknowledgments(std::chrono::milliseconds(1000));
+    } catch (const std::exception&) {
+      // Best effort: the orchestrator also notices this participant's liveliness ending.
+    }
+  }
+
+  const Role role;
+  const DdsOptions options;
+  const std::string host;
+  const int pid;
+
+  // Shared with the listener threads, guarded by `mutex`.
+  std::mutex mutex;
+  std::condition_variable changed;
+  std::optional<Acknowledgement> acknowledgement;
+  std::map<std::string, ReceivedConfig> configs;
+  std::string run_id;
+  bool watching_orchestrator = false;
+  std::int64_t granted_until_step = -2;
+  std::optional<std::string> abort_reason, stop_reason;
+  std::vector<Sample> inbox;
+  // What the stepping thread waits for: the inputs still missing and the step to be granted.
+  std::vector<InputKey> awaited;
+  std::int64_t awaited_grant = kNoStep;
+  std::int64_t foreign_samples = 0;
+  // Main thread only.
+  std::int64_t last_published_step = -1;
+  std::int64_t step_count = 0;
+  LegRecordMsg leg_record;
+  CrankRecordMsg crank_record;
+
+  // DDS entities: declared after the state their listeners touch, so they are destroyed first
+  // and no listener runs on destroyed state.
+  Domain domain;
+  Writer<AnnounceMsgPubSubType> announce_writer;
+  Writer<ReadyMsgPubSubType> ready_writer;
+  Writer<StepDoneMsgPubSubType> done_writer;
+  Writer<AbortMsgPubSubType> abort_writer;
+  std::unique_ptr<Writer<LegStateMsgPubSubType>> leg_writer;
+  std::unique_ptr<Writer<CrankStateMsgPubSubType>> crank_writer;
+  std::unique_ptr<Writer<LegRecordMsgPubSubType>> leg_record_writer;
+  std::unique_ptr<Writer<CrankRecordMsgPubSubType>> crank_record_writer;
+  Reader<AnnounceAckMsgPubSubType> ack_reader;
+  Reader<RunConfigMsgPubSubType> config_reader;
+  Reader<StepGrantMsgPubSubType> grant_reader;
+  Reader<AbortMsgPubSubType> abort_reader;
+  std::map<Role, std::unique_ptr<Reader<LegStateMsgPubSubType>>> leg_readers;
+  std::unique_ptr<Reader<CrankStateMsgPubSubType>> crank_reader;
+};
+
+DdsParticipantNode::DdsParticipantNode(Role role, const DdsOptions& options)
+    : impl_(std::make_unique<Impl>(role, options)) {}
+
+DdsParticipantNode::~DdsParticipantNode() = default;
+
+void DdsParticipantNode::RequestStop(const std::string& reason) {
+  std::lock_guard lock(impl_->mutex);
+  if (!impl_->stop_reason) impl_->stop_reason = reason;
+  impl_->changed.notify_all();
+}
+
+ParticipantRunSummary DdsParticipantNode::Run(const ParticipantFactory& factory) {
+  Impl& impl = *impl_;
+  try {
+    impl.Announce();
+    const ReceivedConfig config = impl.AwaitConfig();
+    const Scenario scenario =
+        ScenarioFromJson(config.scenario_json, "the run configuration of run " + impl.run_id);
+    if (scenario.StepCount() != config.step_count) {
+      throw ProtocolError(fmt::format("run {}: configuration says {} steps, its scenario {}",
+                                      impl.run_id, config.step_count, scenario.StepCount()));
+    }
+    std::unique_ptr<Participant> participant = factory(scenario);
+    impl.step_count = config.step_count;
+    impl.AwaitStart();
+    RunParticipant(*participant, impl, config.step_count);
+
+    StepDoneMsg done;
+    SetRunId(done.run_id(), impl.run_id);
+    done.step(config.step_count);
+    done.role(ToWire(impl.role));
+    impl.done_writer.Write(done);
+    // Every state sample must reach its readers before this process exits.
+    if (impl.leg_writer) impl.leg_writer->WaitForAcknowledgments(kFinalAckTimeout);
+    if (impl.crank_writer) impl.crank_writer->WaitForAcknowledgments(kFinalAckTimeout);
+    if (impl.leg_record_writer) impl.leg_record_writer->WaitForAcknowledgments(kFinalAckTimeout);
+    if (impl.crank_record_writer) {
+      impl.crank_record_writer->WaitForAcknowledgments(kFinalAckTimeout);
+    }
+    impl.done_writer.WaitForAcknowledgments(kFinalAckTimeout);
+    std::lock_guard lock(impl.mutex);
+    return {impl.run_id, config.step_count, impl.foreign_samples};
+  } catch (const std::exception& error) {
+    impl.PublishAbort(error.what());
+    throw;
+  }
+}
+
+}  // namespace kneecosim

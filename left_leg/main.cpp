@@ -1,0 +1,13 @@
+// kneecosim-left-leg: the left leg as its own process over DDS (dds/participant_main.h).
+
+#include <memory>
+
+#include "dds/participant_main.h"
+#include "left_leg/left_leg.h"
+
+int main(int argc, char** argv) {
+  using namespace kneecosim;
+  return ParticipantMain(Role::kLeftLeg, argc, argv, [](const Scenario& scenario) {
+    return std::make_unique<LeftLegParticipant>(scenario);
+  });
+}

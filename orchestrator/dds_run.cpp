@@ -1,0 +1,69 @@
+#include "orchestrator/dds_run.h"
+
+#include <fmt/format.h>
+
+#include "model/errors.h"
+#include "orchestrator/launcher.h"
+
+namespace kneecosim {
+
+Stepper DdsStepper(DdsOrchestrator& orchestrator, std::vector<JoinedParticipant> participants,
+                   const DdsOptions& options, std::int64_t grant_window) {
+  return [&orchestrator, participants = std::move(participants), options, grant_window](
+             const RowSink& sink, const ProgressCallback& progress,
+             nlohmann::ordered_json& participants_json, nlohmann::ordered_json& extra) {
+    participants_json = nlohmann::ordered_json::array();
+    for (const JoinedParticipant& p : participants) {
+      participants_json.push_back({{"role", RoleName(p.role)}, {"host", p.host}, {"pid", p.pid}});
+    }
+    extra["dds_domain"] = options.domain_id;
+    extra["dds_transport"] = DdsTransportName(options.transport);
+    extra["grant_window"] = grant_window;
+    try {
+      const SteppingStats stats = orchestrator.Step(sink, progress);
+      const OrchestratorCounters counters = orchestrator.counters();
+      extra["grants"] = counters.grants;
+      extra["foreign_samples_ignored"] = counters.foreign_samples;
+      return stats;
+    } catch (const std::exception& error) {
+      orchestrator.Abort(error.what());
+      throw;
+    }
+  };
+}
+
+Stepper LocalDdsStepper(const Scenario& scenario, const DdsOptions& options,
+                        std::int64_t grant_window) {
+  return [scenario, options, grant_window](const RowSink& sink, const ProgressCallback& progress,
+                                           nlohmann::ordered_json& participants_json,
+                                           nlohmann::ordered_json& extra) {
+    DdsOptions point_options = options;
+    point_options.run_id = MakeRunId();
+    extra["run_id"] = point_options.run_id;
+    ChildProcesses children;
+    for (const Role role : kAllRoles) {
+      children.Spawn(ParticipantExecutable(role), ParticipantArguments(role, point_options));
+    }
+    SteppingStats stats;
+    {
+      DdsOrchestrator orchestrator(point_options, scenario, grant_window);
+      std::vector<JoinedParticipant> joined;
+      try {
+        joined = orchestrator.Join();
+      } catch (const std::exception& error) {
+        orchestrator.Abort(error.what());
+        throw;
+      }
+      stats = DdsStepper(orchestrator, joined, point_options, grant_window)(
+          sink, progress, participants_json, extra);
+    }
+    if (const int status = children.WaitAll(std::nullopt, std::chrono::milliseconds(5000));
+        status != 0) {
+      throw ProtocolError(fmt::format("a participant of run {} ended with exit status {}",
+                                      point_options.run_id, status));
+    }
+    return stats;
+  };
+}
+
+}  // namespace kneecosim

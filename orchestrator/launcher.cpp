@@ -1,0 +1,235 @@
+#include "orchestrator/launcher.h"
+
+#include <fmt/format.h>
+#include <pthread.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+
+#include "model/errors.h"
+
+extern char** environ;
+
+namespace kneecosim {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+constexpr std::chrono::milliseconds kKillDelay{2000};
+constexpr std::chrono::milliseconds kWaitSlice{500};
+
+int ExitCode(int status) {
+  if (WIFEXITED(status)) return WEXITSTATUS(status);
+  return 1;
+}
+
+std::string DescribeStatus(int status) {
+  if (WIFEXITED(status)) return fmt::format("exit status {}", WEXITSTATUS(status));
+  if (WIFSIGNALED(status)) return fmt::format("killed by {}", strsignal(WTERMSIG(status)));
+  return "stopped";
+}
+
+}  // namespace
+
+fs::path ExecutableFolder() {
+  std::error_code error;
+  const fs::path self = fs::read_symlink("/proc/self/exe", error);
+  if (error) throw Error("cannot read /proc/self/exe: " + error.message());
+  return self.parent_path();
+}
+
+std::string ParticipantExecutable(Role role) {
+  switch (role) {
+    case Role::kLeftLeg:
+      return "kneecosim-left-leg";
+    case Role::kRightLeg:
+      return "kneecosim-right-leg";
+    case Role::kCrank:
+      return "kneecosim-crank";
+  }
+  return "";
+}
+
+std::vector<std::string> ParticipantArguments(Role role, const DdsOptions& options) {
+  return {(ExecutableFolder() / ParticipantExecutable(role)).string(),
+          "--domain",
+          std::to_string(options.domain_id),
+          "--run-id",
+          options.run_id,
+          "--dds-transport",
+          DdsTransportName(options.transport),
+          "--join-timeout",
+          fmt::format("{}", options.join_timeout_s + 5.0),
+          "--step-timeout",
+          fmt::format("{}", options.step_timeout_s)};
+}
+
+ChildProcesses::ChildProcesses() {
+  sigemptyset(&blocked_);
+  sigaddset(&blocked_, SIGINT);
+  sigaddset(&blocked_, SIGTERM);
+  sigaddset(&blocked_, SIGCHLD);
+  pthread_sigmask(SIG_BLOCK, &blocked_, &previous_);
+}
+
+ChildProcesses::~ChildProcesses() {
+  for (Child& child : children_) {
+    if (!child.status) {
+      kill(child.pid, SIGKILL);
+      int status = 0;
+      waitpid(child.pid, &status, 0);
+    }
+  }
+  // Drop a SIGCHLD left pending by the children reaped above before unblocking it.
+  sigset_t chld;
+  sigemptyset(&chld);
+  sigaddset(&chld, SIGCHLD);
+  const timespec zero{0, 0};
+  while (sigtimedwait(&chld, nullptr, &zero) > 0) {
+  }
+  pthread_sigmask(SIG_SETMASK, &previous_, nullptr);
+}
+
+pid_t ChildProcesses::Spawn(const std::string& name, const std::vector<std::string>& arguments) {
+  if (!fs::exists(arguments.at(0))) {
+    throw Error(
+        fmt::format("cannot start {}: {} does not exist (build every target: cmake "
+                    "--build BUILD_DIR)",
+                    name, arguments[0]));
+  }
+  std::vector<char*> argv;
+  for (const std::string& argument : arguments) argv.push_back(const_cast<char*>(argument.c_str()));
+  argv.push_back(nullptr);
+  posix_spawnattr_t attributes;
+  posix_spawnattr_init(&attributes);
+  sigset_t empty, defaults;
+  sigemptyset(&empty);
+  sigemptyset(&defaults);
+  sigaddset(&defaults, SIGINT);
+  sigaddset(&defaults, SIGTERM);
+  sigaddset(&defaults, SIGCHLD);
+  posix_spawnattr_setsigmask(&attributes, &empty);
+  posix_spawnattr_setsigdefault(&attributes, &defaults);
+  posix_spawnattr_setflags(&attributes, POSIX_SPAWN_SETSIGMASK | POSIX_SPAWN_SETSIGDEF);
+  pid_t pid = 0;
+  const int error = posix_spawn(&pid, argv[0], nullptr, &attributes, argv.data(), environ);
+  posix_spawnattr_destroy(&attributes);
+  if (error != 0) {
+    throw Error(fmt::format("cannot start {} ({}): {}", name, arguments[0], strerror(error)));
+  }
+  children_.push_back({pid, name, std::nullopt});
+  return pid;
+}
+
+void ChildProcesses::Reap() {
+  for (Child& child : children_) {
+    if (child.status) continue;
+    int status = 0;
+    if (waitpid(child.pid, &status, WNOHANG) == child.pid) {
+      child.status = status;
+      if (ExitCode(status) != 0) {
+        fmt::print(stderr, "kneecosim: {} (pid {}) ended with {}\n", child.name, child.pid,
+                   DescribeStatus(status));
+      }
+    }
+  }
+}
+
+void ChildProcesses::SignalAll(int signal) {
+  for (const Child& child : children_) {
+    if (!child.status) kill(child.pid, signal);
+  }
+}
+
+int ChildProcesses::WaitAll(std::optional<pid_t> primary, std::chrono::milliseconds grace) {
+  std::optional<Clock::time_point> term_at, kill_at;
+  const auto running = [&] {
+    return std::any_of(children_.begin(), children_.end(),
+                       [](const Child& c) { return !c.status; });
+  };
+  const auto primary_done = [&] {
+    return primary && std::any_of(children_.begin(), children_.end(),
+                                  [&](const Child& c) { return c.pid == *primary && c.status; });
+  };
+  Reap();
+  while (running()) {
+    const timespec slice{0, static_cast<long>(kWaitSlice.count()) * 1'000'000};
+    siginfo_t info;
+    const int signal = sigtimedwait(&blocked_, &info, &slice);
+    if (signal == SIGINT || signal == SIGTERM) {
+      interrupted_ = true;
+      SignalAll(signal);
+      if (!term_at) term_at = Clock::now() + grace;
+    }
+    Reap();
+    const auto now = Clock::now();
+    if (primary_done() && !term_at) term_at = now + grace;
+    if (term_at && now >= *term_at && !kill_at) {
+      SignalAll(SIGTERM);
+      kill_at = now + kKillDelay;
+    }
+    if (kill_at && now >= *kill_at) {
+      for (const Child& child : children_) {
+        if (!child.status) {
+          fmt::print(stderr, "kneecosim: {} (pid {}) did not exit; killing it\n", child.name,
+                     child.pid);
+        }
+      }
+      SignalAll(SIGKILL);
+    }
+  }
+  for (const Child& child : children_) {
+    if (primary && child.pid == *primary) return ExitCode(*child.status);
+  }
+  for (const Child& child : children_) {
+    if (ExitCode(*child.status) != 0) return ExitCode(*child.status);
+  }
+  return 0;
+}
+
+int LaunchDdsRun(const DdsLaunch& launch) {
+  const fs::path folder = ExecutableFolder();
+  std::vector<std::string> orchestrator = {(folder / "kneecosim-orchestrator").string(),
+                                           launch.scenario_file.string()};
+  for (const std::string& override_text : launch.overrides) {
+    orchestrator.push_back("--set");
+    orchestrator.push_back(override_text);
+  }
+  const std::vector<std::string> rest = {"--out",
+                                         fs::absolute(launch.out_folder).string(),
+                                         "--out-created",
+                                         "--domain",
+                                         std::to_string(launch.options.domain_id),
+                                         "--run-id",
+                                         launch.options.run_id,
+                                         "--dds-transport",
+                                         DdsTransportName(launch.options.transport),
+                                         "--join-timeout",
+                                         fmt::format("{}", launch.options.join_timeout_s),
+                                         "--step-timeout",
+                                         fmt::format("{}", launch.options.step_timeout_s)};
+  orchestrator.insert(orchestrator.end(), rest.begin(), rest.end());
+  if (launch.grant_window > 0) {
+    orchestrator.push_back("--grant-window");
+    orchestrator.push_back(std::to_string(launch.grant_window));
+  }
+  if (launch.no_plots) orchestrator.push_back("--no-plots");
+
+  ChildProcesses children;
+  const pid_t primary = children.Spawn("kneecosim-orchestrator", orchestrator);
+  for (const Role role : kAllRoles) {
+    children.Spawn(ParticipantExecutable(role), ParticipantArguments(role, launch.options));
+  }
+  // Participants end on their own once the run is over (or within 2 s of losing the
+  // orchestrator); after that they are stopped.
+  return children.WaitAll(primary, std::chrono::milliseconds(5000));
+}
+
+}  // namespace kneecosim

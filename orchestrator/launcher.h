@@ -1,0 +1,80 @@
+#pragma once
+/// @file
+/// `kneecosim run --transport dds`: the four processes (orchestrator, left leg, right leg,
+/// crank) started on localhost from the executables next to this one, SIGINT and SIGTERM
+/// forwarded to them, every child reaped (stragglers killed after a grace period).
+
+#include <sys/types.h>
+
+#include <chrono>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "dds/dds_options.h"
+#include "runtime/messages.h"
+
+namespace kneecosim {
+
+/// The folder of the running executable (/proc/self/exe), where the kneecosim executables are.
+std::filesystem::path ExecutableFolder();
+
+/// "kneecosim-left-leg", "kneecosim-right-leg", "kneecosim-crank".
+std::string ParticipantExecutable(Role role);
+
+/// The argument list of a participant process.
+std::vector<std::string> ParticipantArguments(Role role, const DdsOptions& options);
+
+/// Child processes of this process, spawned and reaped together.
+class ChildProcesses {
+ public:
+  /// Blocks SIGINT, SIGTERM and SIGCHLD in this thread (they are waited for in Wait), restoring
+  /// the mask on destruction; children start with the default mask and dispositions.
+  ChildProcesses();
+  /// Kills (SIGKILL) and reaps any child still running.
+  ~ChildProcesses();
+  ChildProcesses(const ChildProcesses&) = delete;
+  ChildProcesses& operator=(const ChildProcesses&) = delete;
+
+  /// Starts `arguments[0]` (a path) with `arguments`; `name` is for messages. Throws Error.
+  pid_t Spawn(const std::string& name, const std::vector<std::string>& arguments);
+
+  /// Waits until every child has exited. A SIGINT or SIGTERM received meanwhile is forwarded to
+  /// every child. Once `primary` (if set) has exited, the others get `grace` to follow, then
+  /// SIGTERM, then SIGKILL after 2 s more. Returns the exit status of `primary` (or of the first
+  /// child that failed when no primary): 0 ok, its exit code, 1 if killed by a signal.
+  int WaitAll(std::optional<pid_t> primary, std::chrono::milliseconds grace);
+
+  /// True if SIGINT or SIGTERM was received during WaitAll.
+  bool interrupted() const { return interrupted_; }
+
+ private:
+  struct Child {
+    pid_t pid;
+    std::string name;
+    std::optional<int> status;
+  };
+  void Reap();
+  void SignalAll(int signal);
+
+  sigset_t blocked_, previous_;
+  std::vector<Child> children_;
+  bool interrupted_ = false;
+};
+
+/// What `kneecosim run --transport dds` passes on to the orchestrator.
+struct DdsLaunch {
+  std::filesystem::path scenario_file;
+  std::vector<std::string> overrides;
+  std::filesystem::path out_folder;  ///< already created (empty) by the caller
+  DdsOptions options;                ///< run_id set
+  std::int64_t grant_window = 0;     ///< 0: the orchestrator's default
+  bool no_plots = false;
+};
+
+/// Runs the four processes; returns the orchestrator's exit status (0 ok, 1 run failure).
+int LaunchDdsRun(const DdsLaunch& launch);
+
+}  // namespace kneecosim

@@ -1,0 +1,148 @@
+// kneecosim-orchestrator: steps one run of the left leg, right leg and crank processes over DDS
+// and records trajectory.csv, run.json and the plots.
+//   kneecosim-orchestrator SCENARIO [--set k=v]... --out DIR [--domain N] [--run-id ID]
+//                          [--join-timeout S] [--dds-transport default|shm|udp] [--no-plots]
+// Exit status: 0 ok, 1 run failure (join timeout, duplicate role, abort, lost participant),
+// 2 bad input (nothing written).
+
+#include <fmt/format.h>
+
+#include <CLI/CLI.hpp>
+#include <cstring>
+#include <filesystem>
+
+#include "config/scenario_loader.h"
+#include "dds/signal_watcher.h"
+#include "model/errors.h"
+#include "orchestrator/dds_run.h"
+#include "orchestrator/output.h"
+
+namespace fs = std::filesystem;
+using namespace kneecosim;
+
+namespace {
+
+struct Options {
+  std::string scenario_file;
+  std::vector<std::string> overrides;
+  std::string out;
+  bool out_created = false;
+  DdsOptions dds;
+  std::string transport = "default";
+  std::int64_t grant_window = kDefaultGrantWindow;
+  bool no_plots = false;
+};
+
+/// Clears the signal handler before the orchestrator it refers to is destroyed.
+struct HandlerReset {
+  SignalWatcher& watcher;
+  ~HandlerReset() { watcher.SetHandler({}); }
+};
+
+int Run(Options& options, SignalWatcher& watcher) {
+  // Bad input is reported before anything is created.
+  const Scenario scenario = LoadScenario(options.scenario_file, options.overrides);
+  if (scenario.sweep) {
+    throw ConfigError(
+        fmt::format("{}: is a sweep ([sweep] {}); the orchestrator runs one "
+                    "scenario: run sweeps with `kneecosim run`",
+                    options.scenario_file, scenario.sweep->key));
+  }
+  options.dds.transport = ParseDdsTransport(options.transport);
+  if (options.dds.run_id.empty()) options.dds.run_id = MakeRunId();
+  ValidateRunId(options.dds.run_id);
+  if (options.out_created) {
+    if (!fs::is_directory(options.out) || !fs::is_empty(options.out)) {
+      throw ConfigError(fmt::format("--out {} --out-created: not an empty folder", options.out));
+    }
+  } else if (fs::exists(options.out)) {
+    throw ConfigError(
+        fmt::format("--out {}: the folder already exists; kneecosim never writes "
+                    "over an earlier run: choose a new folder",
+                    options.out));
+  }
+
+  DdsOrchestrator orchestrator(options.dds, scenario, options.grant_window);
+  HandlerReset reset{watcher};
+  watcher.SetHandler([&orchestrator](int signal) {
+    orchestrator.RequestStop(
+        fmt::format("kneecosim-orchestrator: interrupted by {}", strsignal(signal)));
+  });
+  fmt::print(
+      "kneecosim-orchestrator: run {} ({}) on DDS domain {} ({}): waiting for left_leg, "
+      "right_leg, crank\n",
+      options.dds.run_id, scenario.name, options.dds.domain_id, options.transport);
+  std::fflush(stdout);
+  std::vector<JoinedParticipant> joined;
+  try {
+    joined = orchestrator.Join();
+  } catch (const std::exception& error) {
+    orchestrator.Abort(error.what());
+    throw;
+  }
+  for (const JoinedParticipant& p : joined) {
+    fmt::print("kneecosim-orchestrator: {} joined from {} pid {}\n", RoleName(p.role), p.host,
+               p.pid);
+  }
+  std::fflush(stdout);
+
+  const fs::path folder =
+      options.out_created ? fs::path(options.out) : CreateOutputFolder(options.out, scenario.name);
+  RunDescription description;
+  description.scenario = scenario;
+  description.scenario_file = options.scenario_file;
+  description.mode = "cosim";
+  description.transport = "dds";
+  description.run_id = options.dds.run_id;
+  description.make_plots = !options.no_plots;
+  const RecordedRun run = RecordRun(
+      description, folder, DdsStepper(orchestrator, joined, options.dds, options.grant_window));
+  return run.completed ? 0 : 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "kneecosim-orchestrator: steps one run of kneecosim-left-leg, kneecosim-right-leg and "
+      "kneecosim-crank over DDS and records trajectory.csv, run.json and the plots"};
+  Options options;
+  app.add_option("scenario", options.scenario_file, "Scenario TOML file")->required();
+  app.add_option("--set", options.overrides, "Override a scenario key, table.key=value")
+      ->allow_extra_args(false);
+  app.add_option("--out", options.out, "Output folder (must not exist)")->required();
+  app.add_flag("--out-created", options.out_created,
+               "The --out folder was created empty for this run (by kneecosim run)")
+      ->group("");
+  app.add_option("--domain", options.dds.domain_id, "DDS domain id")->check(CLI::Range(0, 232));
+  app.add_option("--run-id", options.dds.run_id, "Run id (default: host-pid-time)");
+  app.add_option("--join-timeout", options.dds.join_timeout_s,
+                 "Seconds to wait for the three participants")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--step-timeout", options.dds.step_timeout_s,
+                 "Seconds without a new trajectory row before the run is aborted")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--dds-transport", options.transport,
+                 "default: Fast DDS defaults; shm: shared memory only; udp: UDPv4 only")
+      ->check(CLI::IsMember({"default", "shm", "udp"}));
+  app.add_option("--grant-window", options.grant_window,
+                 "Steps granted ahead of the last complete row")
+      ->check(CLI::Range(1, 100000));
+  app.add_flag("--no-plots", options.no_plots, "Skip the PNG plots");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& error) {
+    const int status = app.exit(error);
+    return status == 0 ? 0 : 2;
+  }
+  try {
+    SignalWatcher watcher;  // before any DDS thread exists
+    return Run(options, watcher);
+  } catch (const ConfigError& error) {
+    fmt::print(stderr, "kneecosim-orchestrator: {}\n", error.what());
+    return 2;
+  } catch (const std::exception& error) {
+    fmt::print(stderr, "kneecosim-orchestrator: {}\n", error.what());
+    return 1;
+  }
+}

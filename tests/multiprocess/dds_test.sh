@@ -1,0 +1,188 @@
+#!/bin/bash
+# Multiprocess tests: the real executables over Fast DDS on this host.
+#   dds_test.sh BIN_DIR SCENARIO_DIR DOMAIN CASE [ARGS...]
+# BIN_DIR holds kneecosim and the four kneecosim-* executables; DOMAIN is a DDS domain id of
+# this test alone (so `ctest -j` never mixes two tests' samples). Cases:
+#   compare SCENARIO TRANSPORT [--set k=v]...  `kneecosim run` over DDS (TRANSPORT) writes a
+#                                              trajectory.csv byte-identical to --transport inproc
+#   repeat SCENARIO TRANSPORT N [--set k=v]... the same N times in a row
+#   by_hand ORDER [--set k=v]...               the four executables started one by one in ORDER
+#                                              (e.g. "crank orchestrator left-leg right-leg")
+#   orchestrator_lost                          kill -9 the orchestrator mid-run: every participant
+#                                              exits non-zero within 3 s saying so
+#   duplicate_role                             two cranks: the run does not start, the
+#                                              orchestrator exits 1 naming both
+#   join_timeout                               no participant: exit 1 naming the missing roles
+#   bad_input                                  a bad --set: exit 2, nothing spawned or written
+# Every child is killed by the EXIT trap; every wait is bounded.
+set -uo pipefail
+
+if [[ $# -lt 4 ]]; then
+  echo "usage: $0 BIN_DIR SCENARIO_DIR DOMAIN CASE [ARGS...]" >&2
+  exit 64
+fi
+bin=$(realpath "$1")
+scenarios=$(realpath "$2")
+domain=$3
+case_name=$4
+shift 4
+work=$(mktemp -d)
+pids=()
+cleanup() {
+  for pid in "${pids[@]}"; do kill -9 "$pid" 2>/dev/null; done
+  wait 2>/dev/null
+  rm -rf "$work"
+}
+trap cleanup EXIT
+
+fail() {
+  echo "FAIL ($case_name): $*" >&2
+  for log in "$work"/*.log; do
+    [[ -f $log ]] && { echo "--- $(basename "$log")" >&2; tail -n 20 "$log" >&2; }
+  done
+  exit 1
+}
+
+# inproc reference for SCENARIO with the --set arguments given.
+reference() {
+  local scenario=$1
+  shift
+  "$bin/kneecosim" run "$scenarios/$scenario.toml" --transport inproc --no-plots \
+    --out "$work/inproc" "$@" >"$work/inproc.log" 2>&1 || fail "inproc run failed"
+}
+
+# Waits up to $2 seconds for process $1 to exit; returns its status (124 on timeout).
+wait_for() {
+  local pid=$1 seconds=$2
+  local deadline=$((SECONDS + seconds))
+  while kill -0 "$pid" 2>/dev/null; do
+    ((SECONDS >= deadline)) && return 124
+    sleep 0.1
+  done
+  wait "$pid"
+}
+
+case $case_name in
+  compare | repeat)
+    scenario=$1 transport=$2
+    shift 2
+    count=1
+    if [[ $case_name == repeat ]]; then
+      count=$1
+      shift
+    fi
+    reference "$scenario" "$@"
+    for ((i = 1; i <= count; i++)); do
+      out="$work/dds-$i"
+      "$bin/kneecosim" run "$scenarios/$scenario.toml" --transport dds --dds-transport "$transport" \
+        --domain "$domain" --no-plots --out "$out" "$@" >"$work/dds-$i.log" 2>&1 ||
+        fail "dds run $i ($transport) exited non-zero"
+      cmp "$work/inproc/trajectory.csv" "$out/trajectory.csv" ||
+        fail "dds run $i ($transport): trajectory.csv differs from inproc"
+      grep -q '"status": "completed"' "$out/run.json" || fail "run.json does not say completed"
+      grep -q '"transport": "dds"' "$out/run.json" || fail "run.json does not say dds"
+      [[ $(grep -c '"pid"' "$out/run.json") -eq 3 ]] || fail "run.json lacks the three pids"
+    done
+    echo "ok: $scenario over dds/$transport x$count is byte-identical to inproc"
+    ;;
+
+  by_hand)
+    order=$1
+    shift
+    reference paper "$@"
+    for name in $order; do
+      if [[ $name == orchestrator ]]; then
+        "$bin/kneecosim-orchestrator" "$scenarios/paper.toml" "$@" --out "$work/dds" \
+          --domain "$domain" --no-plots >"$work/orchestrator.log" 2>&1 &
+        orchestrator=$!
+        pids+=("$orchestrator")
+      else
+        "$bin/kneecosim-$name" --domain "$domain" >"$work/$name.log" 2>&1 &
+        pids+=($!)
+      fi
+    done
+    wait_for "$orchestrator" 60 || fail "orchestrator exited with $?"
+    for pid in "${pids[@]}"; do
+      wait_for "$pid" 10 || fail "process $pid exited with $?"
+    done
+    cmp "$work/inproc/trajectory.csv" "$work/dds/trajectory.csv" ||
+      fail "trajectory.csv differs from inproc"
+    echo "ok: started by hand in the order '$order', byte-identical to inproc"
+    ;;
+
+  orchestrator_lost)
+    "$bin/kneecosim-orchestrator" "$scenarios/paper.toml" --set cosim.t_end=3600 --no-plots \
+      --out "$work/dds" --domain "$domain" >"$work/orchestrator.log" 2>&1 &
+    orchestrator=$!
+    pids+=("$orchestrator")
+    participants=()
+    for name in left-leg right-leg crank; do
+      "$bin/kneecosim-$name" --domain "$domain" >"$work/$name.log" 2>&1 &
+      participants+=($!)
+      pids+=($!)
+    done
+    deadline=$((SECONDS + 20))
+    until grep -q "crank joined" "$work/orchestrator.log" && sleep 0.5; do
+      ((SECONDS < deadline)) || fail "the run did not start"
+      sleep 0.1
+    done
+    kill -9 "$orchestrator"
+    killed_at=$(date +%s.%N)
+    for pid in "${participants[@]}"; do
+      wait_for "$pid" 5
+      status=$?
+      [[ $status -ne 0 && $status -ne 124 ]] || fail "participant $pid exited with $status"
+    done
+    elapsed=$(echo "$(date +%s.%N) - $killed_at" | bc)
+    (($(echo "$elapsed < 3" | bc))) || fail "participants took $elapsed s to notice"
+    for name in left-leg right-leg crank; do
+      grep -q "orchestrator lost" "$work/$name.log" || fail "$name does not say why it exited"
+    done
+    echo "ok: every participant exited $elapsed s after the orchestrator was killed"
+    ;;
+
+  duplicate_role)
+    "$bin/kneecosim-orchestrator" "$scenarios/paper.toml" --set cosim.t_end=1 --no-plots \
+      --out "$work/dds" --domain "$domain" >"$work/orchestrator.log" 2>&1 &
+    orchestrator=$!
+    pids+=("$orchestrator")
+    for name in crank crank; do
+      "$bin/kneecosim-$name" --domain "$domain" >>"$work/$name.log" 2>&1 &
+      pids+=($!)
+    done
+    wait_for "$orchestrator" 20
+    status=$?
+    [[ $status -eq 1 ]] || fail "orchestrator exited with $status, expected 1"
+    grep -q "two crank participants" "$work/orchestrator.log" || fail "no message naming both"
+    [[ ! -e $work/dds/trajectory.csv ]] || fail "a trajectory was written"
+    echo "ok: $(grep -o 'two crank participants.*' "$work/orchestrator.log" | head -1)"
+    ;;
+
+  join_timeout)
+    "$bin/kneecosim-orchestrator" "$scenarios/paper.toml" --join-timeout 1 --no-plots \
+      --out "$work/dds" --domain "$domain" >"$work/orchestrator.log" 2>&1 &
+    orchestrator=$!
+    pids+=("$orchestrator")
+    wait_for "$orchestrator" 10
+    status=$?
+    [[ $status -eq 1 ]] || fail "orchestrator exited with $status, expected 1"
+    grep -q "missing left_leg, right_leg, crank" "$work/orchestrator.log" ||
+      fail "the message does not name the missing roles"
+    echo "ok: $(grep -o 'join timeout.*' "$work/orchestrator.log")"
+    ;;
+
+  bad_input)
+    "$bin/kneecosim" run "$scenarios/paper.toml" --set model.nonsense=1 --domain "$domain" \
+      --out "$work/dds" >"$work/kneecosim.log" 2>&1
+    status=$?
+    [[ $status -eq 2 ]] || fail "exit status $status, expected 2"
+    [[ ! -e $work/dds ]] || fail "the output folder was created"
+    [[ $(wc -l <"$work/kneecosim.log") -eq 1 ]] || fail "expected a one-line error"
+    echo "ok: $(cat "$work/kneecosim.log")"
+    ;;
+
+  *)
+    echo "unknown case $case_name" >&2
+    exit 64
+    ;;
+esac

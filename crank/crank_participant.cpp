@@ -65,10 +65,7 @@ std::vector<Sample> CrankParticipant::Step(std::int64_t step, const InputStore& 
     knee_qdot_[i] = {now.qdot_rad_s, previous.qdot_rad_s};
   }
   step_start_s_ = scenario_.TimeAt(step);
-  const std::array<double, 2> y0 = {integrator_.state()[0], integrator_.state()[1]};
-  integrator_.Reinitialize(step_start_s_, y0);
-  const auto y = integrator_.AdvanceTo(scenario_.TimeAt(step + 1));
-  CheckFiniteState(role(), step + 1, scenario_.TimeAt(step + 1), y);
+  const auto y = AdvanceMacroStep(integrator_, scenario_, role(), step);
   return {MakeSample(step + 1, y[0], y[1])};
 }
 

@@ -5,8 +5,6 @@
 /// Publishes T(t_k) and dT/dt(t_k) with its state every step, and the history T(t_j), j < 0,
 /// for the first tau/h steps before t = 0, which the right leg's delayed drive reads.
 
-#include <memory>
-
 #include "model/cvode_integrator.h"
 #include "runtime/participant.h"
 
@@ -24,11 +22,8 @@ class LeftLegParticipant final : public Participant {
   LegState MakeSample(std::int64_t step, double q, double qdot) const;
 
   Scenario scenario_;
+  PedalCoupling pedal_;  ///< the input of the step being integrated, read by the RHS
   model::CvodeIntegrator integrator_;
-  // Inputs of the step being integrated, read by the right-hand side.
-  double q_ref_now_ = 0.0, q_ref_previous_ = 0.0, q_ref_rate_now_ = 0.0, q_ref_rate_previous_ = 0.0,
-         step_start_s_ = 0.0;
-  int order_ = 0;
 };
 
 }  // namespace kneecosim

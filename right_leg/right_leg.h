@@ -33,12 +33,10 @@ class RightLegParticipant final : public Participant {
 
   Scenario scenario_;
   std::int64_t delay_steps_;
-  model::CvodeIntegrator integrator_;
   // Inputs of the step being integrated, read by the right-hand side.
+  PedalCoupling pedal_;
   LegState delayed_start_, delayed_end_;
-  double q_ref_now_ = 0.0, q_ref_previous_ = 0.0, q_ref_rate_now_ = 0.0, q_ref_rate_previous_ = 0.0,
-         step_start_s_ = 0.0;
-  int order_ = 0;
+  model::CvodeIntegrator integrator_;
 };
 
 }  // namespace kneecosim

@@ -6,13 +6,17 @@
 
 #include <CLI/CLI.hpp>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "app/analytic_figures.h"
+#include "app/inspect_commands.h"
 #include "app/security_command.h"
 #include "config/scenario_loader.h"
+#include "dds/dds_cli.h"
 #include "dds/dds_options.h"
+#include "dds/discovery_server.h"
 #include "model/errors.h"
 #include "orchestrator/dds_run.h"
 #include "orchestrator/launcher.h"
@@ -36,6 +40,8 @@ struct RunOptions {
   std::string run_id;
   double join_timeout_s = 10.0;
   bool no_plots = false;
+  std::string security_dir;
+  std::string discovery_server;  ///< HOST:PORT, or "auto"
 };
 
 int Run(const RunOptions& options) {
@@ -48,6 +54,25 @@ int Run(const RunOptions& options) {
   dds_options.join_timeout_s = options.join_timeout_s;
   if (!options.run_id.empty()) ValidateRunId(options.run_id);
   dds_options.run_id = options.run_id.empty() ? MakeRunId() : options.run_id;
+  // Multi-host options (docs/multihost.md): the four processes need every certificate here.
+  dds_options.security_dir = options.security_dir;
+  const bool auto_discovery_server = options.discovery_server == "auto";
+  dds_options.discovery_server =
+      auto_discovery_server
+          ? fmt::format("127.0.0.1:{}", kAutoDiscoveryServerBasePort + options.domain)
+          : options.discovery_server;
+  for (const std::string identity : {"left_leg", "right_leg", "crank", "orchestrator"}) {
+    dds_options.identity = identity;
+    ValidateMultihostOptions(dds_options);
+  }
+  dds_options.identity = "orchestrator";  // the in-process orchestrator of a DDS sweep
+  std::unique_ptr<DiscoveryServer> discovery_server;
+  if (auto_discovery_server && dds) {
+    DdsOptions server_options = dds_options;
+    server_options.identity = "observer";  // a server publishes no kneecosim topic
+    discovery_server = std::make_unique<DiscoveryServer>(
+        ParseDiscoveryServer(dds_options.discovery_server), server_options);
+  }
   RunDescription description;
   description.scenario = scenario;
   description.scenario_file = options.scenario_file;
@@ -86,6 +111,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   std::function<int()> security_action;
   AddSecurityCommand(app, security_action);
+  std::function<int()> inspect_action;
+  AddInspectCommands(app, inspect_action);
 
   RunOptions run_options;
   CLI::App* run =
@@ -115,6 +142,13 @@ int main(int argc, char** argv) {
                   "Seconds the orchestrator waits for the three participants")
       ->check(CLI::PositiveNumber);
   run->add_flag("--no-plots", run_options.no_plots, "Skip the PNG plots");
+  run->add_option("--security", run_options.security_dir,
+                  "DDS Security folder from `kneecosim security init DIR`: every process "
+                  "authenticates with its role's certificate; topics access-controlled, encrypted");
+  run->add_option("--discovery-server", run_options.discovery_server,
+                  "HOST:PORT of a Fast DDS Discovery Server (server id 0) instead of multicast "
+                  "discovery; `auto`: start one in this process on 127.0.0.1:" +
+                      std::to_string(kAutoDiscoveryServerBasePort) + "+domain");
 
   std::string figures_out;
   double figures_t_end = 10.0, figures_x_max = 10.0;
@@ -137,6 +171,7 @@ int main(int argc, char** argv) {
   }
   try {
     if (security_action) return security_action();
+    if (inspect_action) return inspect_action();
     if (run->parsed()) return Run(run_options);
     if (figures->parsed()) {
       const fs::path folder = CreateOutputFolder(figures_out, "figures");

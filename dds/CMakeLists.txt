@@ -17,8 +17,20 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_
 
 add_library(kneecosim_dds
   dds_options.cpp bus.cpp participant_node.cpp participant_main.cpp orchestrator_node.cpp
-  signal_watcher.cpp)
+  signal_watcher.cpp shm_cleanup.cpp discovery_server.cpp)
 target_link_libraries(kneecosim_dds
   PUBLIC kneecosim_runtime
-  PRIVATE kneecosim_idl kneecosim_config fastrtps fastcdr CLI11::CLI11 fmt::fmt)
+  PRIVATE kneecosim_idl kneecosim_config kneecosim_security fastrtps fastcdr CLI11::CLI11 fmt::fmt)
 target_compile_definitions(kneecosim_dds PRIVATE KNEECOSIM_BUILD_ID="${KNEECOSIM_BUILD_ID}")
+
+# Watching a run from the outside: `kneecosim topics | echo | hz | record` (dds/inspect.h,
+# docs/watching.md), and their command-line face (app/inspect_commands.h).
+add_library(kneecosim_inspect inspect.cpp)
+target_link_libraries(kneecosim_inspect
+  PUBLIC kneecosim_runtime
+  PRIVATE kneecosim_dds kneecosim_idl fastrtps fastcdr fmt::fmt)
+add_library(kneecosim_inspect_commands ${PROJECT_SOURCE_DIR}/app/inspect_commands.cpp)
+target_include_directories(kneecosim_inspect_commands PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(kneecosim_inspect_commands
+  PUBLIC CLI11::CLI11
+  PRIVATE kneecosim_inspect kneecosim_dds)

@@ -1,8 +1,11 @@
 #include "dds/bus.h"
 
+#include <fastdds/rtps/attributes/ServerAttributes.h>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
+#include <fastrtps/utils/IPLocator.h>
 #include <fmt/format.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cstdlib>
@@ -10,12 +13,48 @@
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/log/Log.hpp>
 
+#include "dds/discovery_server.h"
+#include "security/security.h"
+
 namespace kneecosim::dds_internal {
 
 namespace {
 
 eprosima::fastrtps::Duration_t ToDuration(std::chrono::milliseconds duration) {
   return eprosima::fastrtps::Duration_t(static_cast<double>(duration.count()) / 1000.0);
+}
+
+/// What Domain puts in its participant user data, so that others can tell which process a
+/// discovered participant is: "kneecosim host=<host> pid=<pid>".
+std::string UserDataText(const std::string& host, std::int64_t pid) {
+  return fmt::format("kneecosim host={} pid={}", host, pid);
+}
+
+/// Makes `qos` a Discovery Server client (or super client) of server id 0 at `server`.
+void ConfigureDiscoveryClient(fdds::DomainParticipantQos& qos, const DiscoveryServerAddress& server,
+                              bool super_client) {
+  namespace rtps = eprosima::fastrtps::rtps;
+  auto& discovery = qos.wire_protocol().builtin.discovery_config;
+  discovery.discoveryProtocol =
+      super_client ? rtps::DiscoveryProtocol_t::SUPER_CLIENT : rtps::DiscoveryProtocol_t::CLIENT;
+  discovery.discoveryServer_client_syncperiod = ToDuration(kDiscoverySyncPeriod);
+  // Measurement hook (docs/multihost.md): KNEECOSIM_DISCOVERY_SYNC_MS=450 gives Fast DDS's default.
+  if (const char* sync = std::getenv("KNEECOSIM_DISCOVERY_SYNC_MS"); sync != nullptr) {
+    discovery.discoveryServer_client_syncperiod =
+        ToDuration(std::chrono::milliseconds(std::max(1, std::atoi(sync))));
+  }
+  eprosima::fastdds::rtps::RemoteServerAttributes remote;
+  remote.ReadguidPrefix(eprosima::fastdds::rtps::DEFAULT_ROS2_SERVER_GUIDPREFIX);
+  rtps::Locator_t locator;
+  rtps::IPLocator::setIPv4(locator, server.ipv4);
+  locator.port = server.port;
+  remote.metatrafficUnicastLocatorList.push_back(locator);
+  discovery.m_DiscoveryServers.push_back(remote);
+}
+
+/// The key of Domain::remote_addresses_.
+std::string ProcessKey(const std::string& host, std::int64_t pid) {
+  return fmt::format("{} {}", host, pid);
 }
 
 }  // namespace
@@ -74,11 +113,45 @@ Domain::Domain(const DdsOptions& options, const std::string& participant_name)
   qos.wire_protocol().builtin.discovery_config.leaseDuration = ToDuration(kParticipantLease);
   qos.wire_protocol().builtin.discovery_config.leaseDuration_announcementperiod =
       ToDuration(kParticipantAnnouncement);
+  {
+    const std::string user_data = UserDataText(LocalHostName(), getpid());
+    qos.user_data().data_vec(
+        std::vector<eprosima::fastrtps::rtps::octet>(user_data.begin(), user_data.end()));
+  }
+  if (!options.discovery_server.empty()) {
+    if (transport_ == DdsTransport::kShm) {
+      throw ConfigError(fmt::format(
+          "--discovery-server {} --dds-transport shm: a Discovery Server is reached over UDP; "
+          "use --dds-transport default or udp",
+          options.discovery_server));
+    }
+    const DiscoveryServerAddress server = ParseDiscoveryServer(options.discovery_server);
+    ConfigureDiscoveryClient(qos, server, options.discovery_super_client);
+  }
+  if (!options.security_dir.empty()) {
+    // Authentication, access control and encryption (security/security.h). Data-sharing hands
+    // samples over through shared memory outside RTPS, so it is switched off in WriterQos and
+    // ReaderQos; the SHM transport carries whole RTPS messages, which rtps_protection_kind
+    // ENCRYPT encrypts like UDP datagrams.
+    security::ValidateSecurityDir(options.security_dir, options.identity);
+    for (const auto& [name, value] :
+         security::SecurityProperties(options.security_dir, options.identity)) {
+      qos.properties().properties().emplace_back(name, value);
+    }
+    secure_ = true;
+    identity_ = options.identity;
+  }
   participant_ = fdds::DomainParticipantFactory::get_instance()->create_participant(
-      static_cast<fdds::DomainId_t>(domain_id_), qos);
+      static_cast<fdds::DomainId_t>(domain_id_), qos, &discovery_listener_,
+      fdds::StatusMask::none());
   if (participant_ == nullptr) {
-    throw ProtocolError(fmt::format("DDS: cannot create a participant on domain {} ({})",
-                                    domain_id_, DdsTransportName(transport_)));
+    throw ProtocolError(fmt::format(
+        "DDS: cannot create a participant on domain {} ({}){}", domain_id_,
+        DdsTransportName(transport_),
+        secure_ ? fmt::format(" with security folder {} as {} (are its certificates from the "
+                              "same `security init`, not expired?)",
+                              options.security_dir, options.identity)
+                : ""));
   }
   publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
@@ -118,7 +191,7 @@ fdds::DataWriterQos Domain::WriterQos(const EndpointQos& endpoint) const {
   }
   // A lost sample is repaired at the next heartbeat: 3 s by default would stall the lockstep.
   qos.reliable_writer_qos().times.heartbeatPeriod = eprosima::fastrtps::Duration_t(0, 100'000'000);
-  if (transport_ != DdsTransport::kDefault) qos.data_sharing().off();
+  if (transport_ != DdsTransport::kDefault || secure_) qos.data_sharing().off();
   return qos;
 }
 
@@ -140,8 +213,59 @@ fdds::DataReaderQos Domain::ReaderQos(const EndpointQos& endpoint) const {
     qos.liveliness().kind = fdds::AUTOMATIC_LIVELINESS_QOS;
     qos.liveliness().lease_duration = ToDuration(kLivelinessLease);
   }
-  if (transport_ != DdsTransport::kDefault) qos.data_sharing().off();
+  if (transport_ != DdsTransport::kDefault || secure_) qos.data_sharing().off();
   return qos;
+}
+
+std::string Domain::RefusalHint() const {
+  if (!secure_) return "";
+  return fmt::format(
+      " (DDS Security: the permissions do not let identity {} use this topic; each role may "
+      "publish only its own topics, see security/security.h)",
+      identity_);
+}
+
+std::string Domain::LocalHostName() {
+  std::array<char, 256> host{};
+  if (gethostname(host.data(), host.size() - 1) != 0) return "unknown-host";
+  return host.data();
+}
+
+std::vector<std::string> Domain::RemoteAddresses(const std::string& host, std::int64_t pid) const {
+  std::lock_guard lock(addresses_mutex_);
+  const auto it = remote_addresses_.find(ProcessKey(host, pid));
+  return it == remote_addresses_.end() ? std::vector<std::string>{} : it->second;
+}
+
+void Domain::DiscoveryListener::on_participant_discovery(
+    fdds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) {
+  using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERY_STATUS;
+  if (info.status != Status::DISCOVERED_PARTICIPANT &&
+      info.status != Status::CHANGED_QOS_PARTICIPANT) {
+    return;
+  }
+  const std::vector<eprosima::fastrtps::rtps::octet>& data = info.info.m_userData.data_vec();
+  const std::string text(data.begin(), data.end());
+  const std::string host_tag = "kneecosim host=", pid_tag = " pid=";
+  const std::size_t pid_at = text.rfind(pid_tag);
+  if (text.rfind(host_tag, 0) != 0 || pid_at == std::string::npos) return;
+  const std::string host = text.substr(host_tag.size(), pid_at - host_tag.size());
+  std::int64_t pid = 0;
+  try {
+    pid = std::stoll(text.substr(pid_at + pid_tag.size()));
+  } catch (const std::exception&) {
+    return;  // not ours: never throw into Fast DDS
+  }
+  std::vector<std::string> addresses;
+  for (const eprosima::fastrtps::rtps::Locator_t& locator : info.info.default_locators.unicast) {
+    if (locator.kind != LOCATOR_KIND_UDPv4) continue;
+    const std::string ip = eprosima::fastrtps::rtps::IPLocator::toIPv4string(locator);
+    if (std::find(addresses.begin(), addresses.end(), ip) == addresses.end()) {
+      addresses.push_back(ip);
+    }
+  }
+  std::lock_guard lock(domain_.addresses_mutex_);
+  domain_.remote_addresses_[ProcessKey(host, pid)] = std::move(addresses);
 }
 
 void SetRunId(WireRunId& wire, const std::string& run_id) {

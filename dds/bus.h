@@ -9,6 +9,7 @@
 #include <atomic>
 #include <chrono>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/DataWriterListener.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
@@ -20,6 +21,7 @@
 #include <fastdds/dds/topic/TypeSupport.hpp>
 #include <functional>
 #include <map>
+#include <mutex>
 #include <set>
 #include <string>
 
@@ -61,8 +63,11 @@ inline constexpr std::size_t kMaxRecordBatch = 256;
 inline constexpr std::chrono::milliseconds kLivelinessLease{1000};
 inline constexpr std::chrono::milliseconds kLivelinessAnnouncement{200};
 /// A process whose DDS participant is silent for this long is lost (its endpoints unmatched).
-inline constexpr std::chrono::milliseconds kParticipantLease{1200};
-inline constexpr std::chrono::milliseconds kParticipantAnnouncement{250};
+/// 750 ms: a kill -9 is noticed within about 0.8 s (docs/faults.md has the measured times);
+/// announced every 150 ms, five chances per lease even on a loaded machine (any message from
+/// the process renews the lease too, and a running participant sends one every step).
+inline constexpr std::chrono::milliseconds kParticipantLease{750};
+inline constexpr std::chrono::milliseconds kParticipantAnnouncement{150};
 
 /// The QoS of one topic's writers and readers. Always RELIABLE.
 struct EndpointQos {
@@ -120,9 +125,36 @@ class Domain {
   fdds::DataReaderQos ReaderQos(const EndpointQos& qos) const;
   int domain_id() const { return domain_id_; }
 
+  /// The IPv4 unicast addresses a remote kneecosim process announced (its UDPv4 default
+  /// locators), found by the host name and pid it puts in its participant user data; empty if
+  /// that process was not discovered (or uses no UDP).
+  std::vector<std::string> RemoteAddresses(const std::string& host, std::int64_t pid) const;
+  /// With security: why Fast DDS refuses an endpoint (" (DDS Security: ...)"); else "".
+  std::string RefusalHint() const;
+  /// This process's host name as Domain puts it in the participant user data.
+  static std::string LocalHostName();
+
  private:
+  /// Records each discovered participant's addresses (RemoteAddresses).
+  class DiscoveryListener final : public fdds::DomainParticipantListener {
+   public:
+    explicit DiscoveryListener(Domain& domain) : domain_(domain) {}
+    void on_participant_discovery(
+        fdds::DomainParticipant*,
+        eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override;
+
+   private:
+    Domain& domain_;
+  };
+
   int domain_id_;
   DdsTransport transport_;
+  std::string identity_;  ///< the certificate's identity, with security
+  /// Security on: data-sharing off (it would bypass the encryption of RTPS messages).
+  bool secure_ = false;
+  DiscoveryListener discovery_listener_{*this};
+  mutable std::mutex addresses_mutex_;
+  std::map<std::string, std::vector<std::string>> remote_addresses_;  ///< "host pid" -> IPv4s
   fdds::DomainParticipant* participant_ = nullptr;
   fdds::Publisher* publisher_ = nullptr;
   fdds::Subscriber* subscriber_ = nullptr;
@@ -142,7 +174,9 @@ class Writer final : public fdds::DataWriterListener {
       : domain_(domain), topic_(topic), on_change_(std::move(on_change)) {
     writer_ = domain_.publisher()->create_datawriter(domain_.GetTopic<PubSubType>(topic),
                                                      domain_.WriterQos(qos), this);
-    if (writer_ == nullptr) throw ProtocolError("DDS: cannot create a writer on " + topic);
+    if (writer_ == nullptr) {
+      throw ProtocolError("DDS: cannot create a writer on " + topic + domain_.RefusalHint());
+    }
   }
   ~Writer() override { domain_.publisher()->delete_datawriter(writer_); }
   Writer(const Writer&) = delete;
@@ -179,6 +213,15 @@ class Writer final : public fdds::DataWriterListener {
   fdds::DataWriter* writer_ = nullptr;
 };
 
+/// The GUID prefix of a sample's writer: the DomainParticipant (one per process) that wrote it.
+/// Fast DDS's instance handle of a publication is the writer's GUID (prefix, then entity id).
+using WriterId = std::array<std::uint8_t, 12>;
+inline WriterId WriterIdOf(const fdds::SampleInfo& info) {
+  WriterId id{};
+  for (std::size_t i = 0; i < id.size(); ++i) id[i] = info.publication_handle.value[i];
+  return id;
+}
+
 /// A DataReader of one topic: every valid sample goes to `on_sample` as soon as it arrives
 /// (from a Fast DDS thread; it must not block on DDS), match and liveliness changes to
 /// `on_change`.
@@ -189,13 +232,23 @@ class Reader final : public fdds::DataReaderListener {
 
   Reader(Domain& domain, const std::string& topic, const EndpointQos& qos,
          std::function<void(const Message&)> on_sample, std::function<void()> on_change = {})
+      : Reader(
+            domain, topic, qos,
+            [on_sample = std::move(on_sample)](const Message& m, const WriterId&) { on_sample(m); },
+            std::move(on_change)) {}
+  /// As above; `on_sample` also gets the id of the sample's writer.
+  Reader(Domain& domain, const std::string& topic, const EndpointQos& qos,
+         std::function<void(const Message&, const WriterId&)> on_sample,
+         std::function<void()> on_change = {})
       : domain_(domain),
         topic_(topic),
         on_sample_(std::move(on_sample)),
         on_change_(std::move(on_change)) {
     reader_ = domain_.subscriber()->create_datareader(domain_.GetTopic<PubSubType>(topic),
                                                       domain_.ReaderQos(qos), this);
-    if (reader_ == nullptr) throw ProtocolError("DDS: cannot create a reader on " + topic);
+    if (reader_ == nullptr) {
+      throw ProtocolError("DDS: cannot create a reader on " + topic + domain_.RefusalHint());
+    }
   }
   ~Reader() override { domain_.subscriber()->delete_datareader(reader_); }
   Reader(const Reader&) = delete;
@@ -215,7 +268,7 @@ class Reader final : public fdds::DataReaderListener {
     Message message;
     fdds::SampleInfo info;
     while (reader->take_next_sample(&message, &info) == ReturnCode_t::RETCODE_OK) {
-      if (info.valid_data) on_sample_(message);
+      if (info.valid_data) on_sample_(message, WriterIdOf(info));
     }
   }
   void on_subscription_matched(fdds::DataReader*,
@@ -234,7 +287,7 @@ class Reader final : public fdds::DataReaderListener {
  private:
   Domain& domain_;
   std::string topic_;
-  std::function<void(const Message&)> on_sample_;
+  std::function<void(const Message&, const WriterId&)> on_sample_;
   std::function<void()> on_change_;
   std::atomic<int> matched_{0}, alive_{0};
   std::atomic<bool> ever_matched_{false}, ever_alive_{false};

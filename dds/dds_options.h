@@ -33,7 +33,38 @@ struct DdsOptions {
   double join_timeout_s = 10.0;
   /// Longest wait for the inputs of one step (participant) or one trajectory row (orchestrator).
   double step_timeout_s = 10.0;
+  /// DDS Security folder (`kneecosim security init DIR`); empty: security off. With it, the
+  /// process authenticates as `identity`, its topics are access-controlled and every RTPS
+  /// message is encrypted; data-sharing is off (it would hand samples over unencrypted).
+  std::string security_dir;
+  /// The certificate this process uses with security_dir: the role name for participants,
+  /// "orchestrator" for the orchestrator, "observer" for passive tools.
+  std::string identity;
+  /// Fast DDS Discovery Server "HOST:PORT" (docs/multihost.md); empty: multicast discovery
+  /// (SIMPLE). With it, this process is a discovery CLIENT of that server (server id 0).
+  std::string discovery_server;
+  /// With discovery_server: SUPER_CLIENT (sees every participant, for tools) instead of CLIENT.
+  bool discovery_super_client = false;
 };
+
+/// A Discovery Server address: IPv4 address (resolved) and UDP port.
+struct DiscoveryServerAddress {
+  std::string host;        ///< as given
+  std::string ipv4;        ///< dotted quad
+  std::uint16_t port = 0;  ///< 1..65535
+};
+
+/// "HOST:PORT" (HOST an IPv4 address or a name that resolves to one) -> DiscoveryServerAddress;
+/// ConfigError naming the value and the expected form otherwise.
+DiscoveryServerAddress ParseDiscoveryServer(const std::string& text);
+
+/// Throws ConfigError unless `dir` is a complete security folder for `identity` (see
+/// security::ValidateSecurityDir); no-op when `dir` is empty.
+void ValidateSecurityOptions(const DdsOptions& options);
+
+/// The port `kneecosim run --discovery-server auto` serves on: kAutoDiscoveryServerBasePort +
+/// domain id, on 127.0.0.1.
+inline constexpr int kAutoDiscoveryServerBasePort = 11900;
 
 /// Version of the wire protocol (equals WIRE_PROTOCOL_VERSION in idl/kneecosim.idl).
 inline constexpr std::uint32_t kProtocolVersion = 1;

@@ -34,6 +34,7 @@ struct Announcement {
   std::int64_t pid;
   std::uint32_t protocol_version;
   std::string build_id;
+  WriterId writer;  ///< the announcing process's DDS participant
 };
 
 std::string Describe(const std::string& host, std::int64_t pid) {
@@ -53,19 +54,19 @@ struct DdsOrchestrator::Impl {
         grant_writer(domain, kGrantTopic, kGrantQos, Notifier()),
         abort_writer(domain, kAbortTopic, kAbortQos),
         announce_reader(domain, kAnnounceTopic, kHandshakeQos,
-                        [this](const AnnounceMsg& m) { OnAnnounce(m); }),
+                        [this](const AnnounceMsg& m, const WriterId& w) { OnAnnounce(m, w); }),
         ready_reader(domain, kReadyTopic, kHandshakeQos, [this](const ReadyMsg& m) { OnReady(m); }),
         done_reader(domain, kDoneTopic, kDoneQos, [this](const StepDoneMsg& m) { OnDone(m); }),
         abort_reader(domain, kAbortTopic, kAbortQos, [this](const AbortMsg& m) { OnAbort(m); }),
         left_reader(
-            domain, kLeftLegRecordTopic, kStateQos, [this](const LegRecordMsg& m) { OnRecord(m); },
-            Notifier()),
+            domain, kLeftLegRecordTopic, kStateQos,
+            [this](const LegRecordMsg& m, const WriterId& w) { OnRecord(m, w); }, Notifier()),
         right_reader(
-            domain, kRightLegRecordTopic, kStateQos, [this](const LegRecordMsg& m) { OnRecord(m); },
-            Notifier()),
+            domain, kRightLegRecordTopic, kStateQos,
+            [this](const LegRecordMsg& m, const WriterId& w) { OnRecord(m, w); }, Notifier()),
         crank_reader(
-            domain, kCrankRecordTopic, kStateQos, [this](const CrankRecordMsg& m) { OnRecord(m); },
-            Notifier()) {
+            domain, kCrankRecordTopic, kStateQos,
+            [this](const CrankRecordMsg& m, const WriterId& w) { OnRecord(m, w); }, Notifier()) {
     RunConfigMsg config;
     SetRunId(config.run_id(), options.run_id);
     config.step(-1);
@@ -92,7 +93,16 @@ struct DdsOrchestrator::Impl {
     return false;
   }
 
-  void OnAnnounce(const AnnounceMsg& m) {
+  /// A record sample of `role` from a process other than the accepted one (lock held): ignored
+  /// and counted, whatever run id it carries.
+  bool UnknownWriterLocked(Role role, const WriterId& writer) {
+    const auto it = accepted_writers.find(role);
+    if (it != accepted_writers.end() && it->second == writer) return false;
+    ++unknown_writer_samples;
+    return true;
+  }
+
+  void OnAnnounce(const AnnounceMsg& m, const WriterId& writer) {
     std::lock_guard lock(mutex);
     const std::string requested = GetRunId(m.run_id());
     if (!requested.empty() && requested != options.run_id) {
@@ -100,7 +110,7 @@ struct DdsOrchestrator::Impl {
       return;
     }
     announces.push_back(Announcement{FromWire(m.role()), m.host().to_string(), m.pid(),
-                                     m.protocol_version(), m.build_id().to_string()});
+                                     m.protocol_version(), m.build_id().to_string(), writer});
     ++events;
     changed.notify_all();
   }
@@ -132,17 +142,17 @@ struct DdsOrchestrator::Impl {
     changed.notify_all();
   }
 
-  void OnRecord(const LegRecordMsg& m) {
+  void OnRecord(const LegRecordMsg& m, const WriterId& writer) {
     const Role role = FromWire(m.role());
     std::lock_guard lock(mutex);
-    if (!OursLocked(m.run_id())) return;
+    if (!OursLocked(m.run_id()) || UnknownWriterLocked(role, writer)) return;
     for (const LegRecordEntry& entry : m.entries()) inbox.push_back(FromRecordEntry(entry, role));
     Recorded(role, m.step());
   }
 
-  void OnRecord(const CrankRecordMsg& m) {
+  void OnRecord(const CrankRecordMsg& m, const WriterId& writer) {
     std::lock_guard lock(mutex);
-    if (!OursLocked(m.run_id())) return;
+    if (!OursLocked(m.run_id()) || UnknownWriterLocked(Role::kCrank, writer)) return;
     for (const CrankRecordEntry& entry : m.entries()) inbox.push_back(FromRecordEntry(entry));
     Recorded(Role::kCrank, m.step());
   }
@@ -188,10 +198,15 @@ struct DdsOrchestrator::Impl {
     if (abort_reason) throw ProtocolError(*abort_reason);
     if (const auto lost = LostParticipant()) {
       const JoinedParticipant& p = joined.at(*lost);
+      const std::string last_row = complete_rows > 0
+                                       ? fmt::format("step {} (t = {} s)", complete_rows - 1,
+                                                     scenario.TimeAt(complete_rows - 1))
+                                       : std::string("none (the run had not started)");
       throw ProtocolError(fmt::format(
           "lost {} ({}): it left or was silent for its {} ms lease (it exited or was killed); "
-          "run {} stopped",
-          RoleName(*lost), Describe(p.host, p.pid), kParticipantLease.count(), options.run_id));
+          "last complete trajectory row: {}; run {} stopped",
+          RoleName(*lost), Describe(p.host, p.pid), kParticipantLease.count(), last_row,
+          options.run_id));
     }
   }
 
@@ -224,6 +239,10 @@ struct DdsOrchestrator::Impl {
       const auto it = joined.find(a.role);
       if (it == joined.end() && joining) {
         joined.emplace(a.role, JoinedParticipant{a.role, a.host, a.pid});
+        {
+          std::lock_guard lock(mutex);
+          accepted_writers[a.role] = a.writer;
+        }
         Acknowledge(a, true, "");
       } else if (it != joined.end() && it->second.host == a.host && it->second.pid == a.pid) {
         Acknowledge(a, true, "");  // a resend crossed our acknowledgement
@@ -335,6 +354,7 @@ struct DdsOrchestrator::Impl {
         progress(next);
       }
       lock.lock();
+      complete_rows = next;
       ThrowIfOver();
       wake_row = granted < last_step ? std::max(next, granted - grant_window / 2 + 1) : step_count;
       const std::uint64_t seen = events;
@@ -401,6 +421,9 @@ struct DdsOrchestrator::Impl {
   std::int64_t wake_row = 0;
   std::optional<std::string> abort_reason, stop_reason;
   std::int64_t foreign_samples = 0;
+  std::int64_t unknown_writer_samples = 0;
+  std::map<Role, WriterId> accepted_writers;  // the DDS participant of each joined process
+  std::int64_t complete_rows = 0;             // trajectory rows recorded (steps 0..n-1)
 
   // DDS entities: declared after the state their listeners touch, so they are destroyed first.
   Domain domain;
@@ -440,9 +463,13 @@ void DdsOrchestrator::RequestStop(const std::string& reason) {
   impl_->changed.notify_all();
 }
 
+std::vector<std::string> DdsOrchestrator::Addresses(const JoinedParticipant& participant) const {
+  return impl_->domain.RemoteAddresses(participant.host, participant.pid);
+}
+
 OrchestratorCounters DdsOrchestrator::counters() const {
   std::lock_guard lock(impl_->mutex);
-  return {impl_->foreign_samples, impl_->grants};
+  return {impl_->foreign_samples, impl_->grants, impl_->unknown_writer_samples};
 }
 
 }  // namespace kneecosim

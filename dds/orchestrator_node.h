@@ -29,6 +29,8 @@ struct JoinedParticipant {
 struct OrchestratorCounters {
   std::int64_t foreign_samples = 0;  ///< samples of other runs ignored
   std::int64_t grants = 0;           ///< grant samples published
+  /// Record samples of this run from a process that is not the accepted participant of the role.
+  std::int64_t unknown_writer_samples = 0;
 };
 
 class DdsOrchestrator {
@@ -55,6 +57,10 @@ class DdsOrchestrator {
   void RequestStop(const std::string& reason);
 
   OrchestratorCounters counters() const;
+
+  /// The IPv4 addresses `participant` announced in DDS discovery (its UDPv4 unicast locators;
+  /// empty if it uses no UDP), for run.json: on several hosts they tell the processes apart.
+  std::vector<std::string> Addresses(const JoinedParticipant& participant) const;
 
  private:
   struct Impl;

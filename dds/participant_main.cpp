@@ -3,8 +3,15 @@
 #include <fmt/format.h>
 
 #include <CLI/CLI.hpp>
+#include <cmath>
+#include <cstdlib>
 #include <cstring>
+#include <limits>
+#include <optional>
+#include <variant>
 
+#include "dds/dds_cli.h"
+#include "dds/shm_cleanup.h"
 #include "dds/signal_watcher.h"
 #include "model/errors.h"
 
@@ -16,6 +23,88 @@ namespace {
 struct HandlerReset {
   SignalWatcher& watcher;
   ~HandlerReset() { watcher.SetHandler({}); }
+};
+
+/// Removes stale Fast DDS shared-memory files on destruction (dds/shm_cleanup.h).
+struct SharedMemoryCleanupAtExit {
+  ~SharedMemoryCleanupAtExit() { CleanStaleSharedMemory(); }
+};
+
+// ---- Test hooks: environment variables read here only, never set by kneecosim itself
+// (docs/faults.md). They let the fault-injection suite (tests/faults) drive the real executables
+// into faults that a correct build never produces.
+
+/// KNEECOSIM_FAULT_INJECT=ROLE:STEP:nan|inf: after step STEP, the participant of ROLE replaces
+/// the first value of its new state (q, or the crank's theta) by NaN or +Inf and checks it like
+/// every state (CheckFiniteState): the run then fails as it would for a real NaN.
+struct FaultInjection {
+  std::int64_t step = 0;
+  double value = 0.0;
+};
+
+std::optional<FaultInjection> ReadFaultInjection(Role role) {
+  const char* text = std::getenv("KNEECOSIM_FAULT_INJECT");
+  if (text == nullptr || *text == '\0') return std::nullopt;
+  const std::string spec = text;
+  const auto first = spec.find(':');
+  const auto second = spec.find(':', first == std::string::npos ? 0 : first + 1);
+  const std::string usage = fmt::format(
+      "KNEECOSIM_FAULT_INJECT={}: expected ROLE:STEP:nan|inf, e.g. left_leg:500:nan (a test "
+      "hook)",
+      spec);
+  if (first == std::string::npos || second == std::string::npos) throw ConfigError(usage);
+  const std::string role_name = spec.substr(0, first);
+  const std::string kind = spec.substr(second + 1);
+  std::int64_t step = 0;
+  try {
+    std::size_t used = 0;
+    step = std::stoll(spec.substr(first + 1, second - first - 1), &used);
+    if (used != second - first - 1 || step < 0) throw ConfigError(usage);
+  } catch (const std::logic_error&) {
+    throw ConfigError(usage);
+  }
+  if (kind != "nan" && kind != "inf") throw ConfigError(usage);
+  if (role_name != RoleName(Role::kLeftLeg) && role_name != RoleName(Role::kRightLeg) &&
+      role_name != RoleName(Role::kCrank)) {
+    throw ConfigError(usage);
+  }
+  if (role_name != RoleName(role)) return std::nullopt;
+  return FaultInjection{step, kind == "nan" ? std::numeric_limits<double>::quiet_NaN()
+                                            : std::numeric_limits<double>::infinity()};
+}
+
+/// The participant, with the injected fault after one step.
+class FaultInjectingParticipant final : public Participant {
+ public:
+  FaultInjectingParticipant(std::unique_ptr<Participant> inner, const Scenario& scenario,
+                            FaultInjection fault)
+      : inner_(std::move(inner)), step_s_(scenario.cosim.step_s), fault_(fault) {}
+  Role role() const override { return inner_->role(); }
+  std::vector<InputKey> InitialInputs() const override { return inner_->InitialInputs(); }
+  std::vector<Sample> Initialize(const InputStore& inputs) override {
+    return inner_->Initialize(inputs);
+  }
+  std::vector<InputKey> RequiredInputs(std::int64_t step) const override {
+    return inner_->RequiredInputs(step);
+  }
+  std::vector<Sample> Step(std::int64_t step, const InputStore& inputs) override {
+    std::vector<Sample> outputs = inner_->Step(step, inputs);
+    if (step != fault_.step) return outputs;
+    for (Sample& sample : outputs) {
+      double& first = std::holds_alternative<LegState>(sample)
+                          ? std::get<LegState>(sample).q_rad
+                          : std::get<CrankState>(sample).theta_rad;
+      first = fault_.value;
+      const double state[] = {first};
+      CheckFiniteState(role(), step + 1, static_cast<double>(step + 1) * step_s_, state);
+    }
+    return outputs;
+  }
+
+ private:
+  std::unique_ptr<Participant> inner_;
+  double step_s_;
+  FaultInjection fault_;
 };
 
 }  // namespace
@@ -44,10 +133,18 @@ int ParticipantMain(Role role, int argc, char** argv, const ParticipantFactory& 
   app.add_option("--step-timeout", options.step_timeout_s,
                  "Seconds to wait for the inputs of one step")
       ->check(CLI::PositiveNumber);
+  std::optional<FaultInjection> fault;
+  AddMultihostOptions(app, options);
+  options.identity = RoleName(role);
+  // A test hook (tests/secure): another role's certificate, to check that access control
+  // refuses a writer on a topic that certificate may not publish.
+  app.add_option("--security-identity", options.identity)->group("");
   try {
     app.parse(argc, argv);
     options.transport = ParseDdsTransport(transport);
     if (!options.run_id.empty()) ValidateRunId(options.run_id);
+    ValidateMultihostOptions(options);
+    fault = ReadFaultInjection(role);
   } catch (const CLI::ParseError& error) {
     const int status = app.exit(error);
     return status == 0 ? 0 : 2;
@@ -56,14 +153,32 @@ int ParticipantMain(Role role, int argc, char** argv, const ParticipantFactory& 
     return 2;
   }
 
+  const ParticipantFactory with_fault = [&](const Scenario& scenario) {
+    std::unique_ptr<Participant> participant = factory(scenario);
+    if (!fault) return participant;
+    return std::unique_ptr<Participant>(
+        std::make_unique<FaultInjectingParticipant>(std::move(participant), scenario, *fault));
+  };
   try {
+    CleanStaleSharedMemory();  // what killed processes left behind
+    const SharedMemoryCleanupAtExit cleanup_at_exit;
     SignalWatcher watcher;  // before the DDS threads exist
     DdsParticipantNode node(role, options);
+    // Test hook: KNEECOSIM_TEST_PROTOCOL_VERSION and KNEECOSIM_TEST_BUILD_ID make this process
+    // announce another identity (docs/faults.md).
+    const char* test_protocol = std::getenv("KNEECOSIM_TEST_PROTOCOL_VERSION");
+    const char* test_build = std::getenv("KNEECOSIM_TEST_BUILD_ID");
+    if (test_protocol != nullptr || test_build != nullptr) {
+      node.SetIdentityForTest(test_protocol != nullptr ? static_cast<std::uint32_t>(std::strtoul(
+                                                             test_protocol, nullptr, 10))
+                                                       : kProtocolVersion,
+                              test_build != nullptr ? test_build : BuildId());
+    }
     HandlerReset reset{watcher};
     watcher.SetHandler([&node, &program_dashed](int signal) {
       node.RequestStop(fmt::format("{}: interrupted by {}", program_dashed, strsignal(signal)));
     });
-    const ParticipantRunSummary summary = node.Run(factory);
+    const ParticipantRunSummary summary = node.Run(with_fault);
     fmt::print("{}: run {} done: {} steps{}\n", program_dashed, summary.run_id, summary.steps,
                summary.foreign_samples > 0
                    ? fmt::format(" ({} samples of other runs ignored)", summary.foreign_samples)

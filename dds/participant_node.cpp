@@ -218,8 +218,8 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
     m.role(ToWire(role));
     m.host(host);
     m.pid(pid);
-    m.protocol_version(kProtocolVersion);
-    m.build_id(BuildId());
+    m.protocol_version(protocol_version);
+    m.build_id(build_id);
     return m;
   }
 
@@ -266,11 +266,11 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
       }
     }
     ReceivedConfig config = configs.at(run_id);
-    if (config.protocol_version != kProtocolVersion || config.build_id != BuildId()) {
+    if (config.protocol_version != protocol_version || config.build_id != build_id) {
       throw ProtocolError(fmt::format(
           "{}: run {} speaks protocol {} (build {}), this participant protocol {} (build {})",
-          RoleName(role), run_id, config.protocol_version, config.build_id, kProtocolVersion,
-          BuildId()));
+          RoleName(role), run_id, config.protocol_version, config.build_id, protocol_version,
+          build_id));
     }
     return config;
   }
@@ -419,6 +419,12 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
 
   void PublishAbort(const std::string& reason) {
     if (run_id.empty()) return;
+    {
+      // An abort received is not passed on: its origin told everyone already, and a relayed
+      // copy could reach the orchestrator first and hide the origin.
+      std::lock_guard lock(mutex);
+      if (abort_reason) return;
+    }
     AbortMsg message;
     SetRunId(message.run_id(), run_id);
     message.step(last_published_step);
@@ -426,7 +432,9 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
     message.reason(reason.substr(0, 1000));
     try {
       abort_writer.Write(message);
-      abort_writer.WaitForAcknowledgments(std::chrono::milliseconds(1000));
+      // Short: a peer that does not acknowledge is gone or going (the survivors must be out
+      // within 2 s of a crash), and everyone also notices this process's lease ending.
+      abort_writer.WaitForAcknowledgments(std::chrono::milliseconds(500));
     } catch (const std::exception&) {
       // Best effort: the orchestrator also notices this participant's liveliness ending.
     }
@@ -436,6 +444,9 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
   const DdsOptions options;
   const std::string host;
   const int pid;
+  // What this process announces (SetIdentityForTest may change them before Run).
+  std::uint32_t protocol_version = kProtocolVersion;
+  std::string build_id = BuildId();
 
   // Shared with the listener threads, guarded by `mutex`.
   std::mutex mutex;
@@ -480,6 +491,12 @@ DdsParticipantNode::DdsParticipantNode(Role role, const DdsOptions& options)
     : impl_(std::make_unique<Impl>(role, options)) {}
 
 DdsParticipantNode::~DdsParticipantNode() = default;
+
+void DdsParticipantNode::SetIdentityForTest(std::uint32_t protocol_version,
+                                            const std::string& build_id) {
+  impl_->protocol_version = protocol_version;
+  impl_->build_id = build_id;
+}
 
 void DdsParticipantNode::RequestStop(const std::string& reason) {
   std::lock_guard lock(impl_->mutex);

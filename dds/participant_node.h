@@ -42,6 +42,10 @@ class DdsParticipantNode {
   /// Thread-safe: makes the current (or next) wait throw ProtocolError(reason).
   void RequestStop(const std::string& reason);
 
+  /// Test hook (before Run): announce another protocol version and build id than this build's,
+  /// so that the orchestrator's refusal can be tested with the real executables.
+  void SetIdentityForTest(std::uint32_t protocol_version, const std::string& build_id);
+
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;

@@ -14,18 +14,29 @@ Stepper DdsStepper(DdsOrchestrator& orchestrator, std::vector<JoinedParticipant>
              nlohmann::ordered_json& participants_json, nlohmann::ordered_json& extra) {
     participants_json = nlohmann::ordered_json::array();
     for (const JoinedParticipant& p : participants) {
-      participants_json.push_back({{"role", RoleName(p.role)}, {"host", p.host}, {"pid", p.pid}});
+      participants_json.push_back({{"role", RoleName(p.role)},
+                                   {"host", p.host},
+                                   {"pid", p.pid},
+                                   {"addresses", orchestrator.Addresses(p)}});
     }
     extra["dds_domain"] = options.domain_id;
     extra["dds_transport"] = DdsTransportName(options.transport);
+    extra["dds_security"] = !options.security_dir.empty();
+    extra["dds_discovery"] =
+        options.discovery_server.empty() ? "multicast" : "server " + options.discovery_server;
     extra["grant_window"] = grant_window;
     try {
       const SteppingStats stats = orchestrator.Step(sink, progress);
       const OrchestratorCounters counters = orchestrator.counters();
       extra["grants"] = counters.grants;
       extra["foreign_samples_ignored"] = counters.foreign_samples;
+      extra["unknown_writer_samples_ignored"] = counters.unknown_writer_samples;
       return stats;
     } catch (const std::exception& error) {
+      const OrchestratorCounters counters = orchestrator.counters();
+      extra["grants"] = counters.grants;
+      extra["foreign_samples_ignored"] = counters.foreign_samples;
+      extra["unknown_writer_samples_ignored"] = counters.unknown_writer_samples;
       orchestrator.Abort(error.what());
       throw;
     }

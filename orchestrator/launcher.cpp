@@ -10,8 +10,12 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
+#include <fstream>
 
+#include "config/scenario_loader.h"
+#include "dds/shm_cleanup.h"
 #include "model/errors.h"
+#include "orchestrator/output.h"
 
 extern char** environ;
 
@@ -36,6 +40,44 @@ std::string DescribeStatus(int status) {
   return "stopped";
 }
 
+/// Complete rows (lines ending in a newline, the header not counted) of a trajectory file.
+std::int64_t CompleteRows(const fs::path& csv) {
+  std::ifstream in(csv, std::ios::binary);
+  std::int64_t newlines = 0;
+  char c = 0;
+  while (in.get(c)) newlines += c == '\n' ? 1 : 0;
+  return std::max<std::int64_t>(newlines - 1, 0);
+}
+
+/// The orchestrator ended without writing run.json (killed, or it crashed): the launcher writes
+/// it, so the folder still says what happened and what it holds.
+void RecordLostOrchestrator(const DdsLaunch& launch, pid_t pid, const std::string& how) {
+  const fs::path folder = launch.out_folder;
+  const fs::path partial = folder / "trajectory.csv.partial";
+  if (fs::exists(folder / "run.json") || !fs::exists(partial)) return;
+  const std::int64_t rows = CompleteRows(partial);
+  const std::string last_row = rows > 0 ? fmt::format("step {}", rows - 1) : std::string("none");
+  const std::string reason = fmt::format(
+      "kneecosim-orchestrator (pid {}) {} before it wrote the run record; the participants "
+      "stopped on losing it; last complete trajectory row written: {}",
+      pid, how, last_row);
+  nlohmann::ordered_json json;
+  json["scenario_file"] = launch.scenario_file.string();
+  json["mode"] = "cosim";
+  json["transport"] = "dds";
+  json["run_id"] = launch.options.run_id;
+  json["steps"] = rows > 0 ? rows - 1 : 0;
+  json["rows"] = rows;
+  json["trajectory"] = partial.filename().string();
+  json["trajectory_sha256"] = Sha256OfFile(partial);
+  json["status"] = "aborted";
+  json["reason"] = reason;
+  json["recorded_by"] = "kneecosim (launcher)";
+  WriteRunJson(folder, json);
+  fmt::print(stderr, "kneecosim: run aborted: {}\npartial output kept in {}\n", reason,
+             folder.string());
+}
+
 }  // namespace
 
 fs::path ExecutableFolder() {
@@ -57,18 +99,34 @@ std::string ParticipantExecutable(Role role) {
   return "";
 }
 
+std::vector<std::string> MultihostArguments(const DdsOptions& options) {
+  std::vector<std::string> arguments;
+  if (!options.security_dir.empty()) {
+    arguments.insert(
+        arguments.end(),
+        {"--security", fs::absolute(options.security_dir).lexically_normal().string()});
+  }
+  if (!options.discovery_server.empty()) {
+    arguments.insert(arguments.end(), {"--discovery-server", options.discovery_server});
+  }
+  return arguments;
+}
+
 std::vector<std::string> ParticipantArguments(Role role, const DdsOptions& options) {
-  return {(ExecutableFolder() / ParticipantExecutable(role)).string(),
-          "--domain",
-          std::to_string(options.domain_id),
-          "--run-id",
-          options.run_id,
-          "--dds-transport",
-          DdsTransportName(options.transport),
-          "--join-timeout",
-          fmt::format("{}", options.join_timeout_s + 5.0),
-          "--step-timeout",
-          fmt::format("{}", options.step_timeout_s)};
+  std::vector<std::string> arguments = {(ExecutableFolder() / ParticipantExecutable(role)).string(),
+                                        "--domain",
+                                        std::to_string(options.domain_id),
+                                        "--run-id",
+                                        options.run_id,
+                                        "--dds-transport",
+                                        DdsTransportName(options.transport),
+                                        "--join-timeout",
+                                        fmt::format("{}", options.join_timeout_s + 5.0),
+                                        "--step-timeout",
+                                        fmt::format("{}", options.step_timeout_s)};
+  const std::vector<std::string> multihost = MultihostArguments(options);
+  arguments.insert(arguments.end(), multihost.begin(), multihost.end());
+  return arguments;
 }
 
 ChildProcesses::ChildProcesses() {
@@ -140,6 +198,13 @@ void ChildProcesses::Reap() {
       }
     }
   }
+}
+
+std::string ChildProcesses::DescribeExit(pid_t pid) const {
+  for (const Child& child : children_) {
+    if (child.pid == pid && child.status) return DescribeStatus(*child.status);
+  }
+  return "";
 }
 
 void ChildProcesses::SignalAll(int signal) {
@@ -216,6 +281,8 @@ int LaunchDdsRun(const DdsLaunch& launch) {
                                          "--step-timeout",
                                          fmt::format("{}", launch.options.step_timeout_s)};
   orchestrator.insert(orchestrator.end(), rest.begin(), rest.end());
+  const std::vector<std::string> multihost = MultihostArguments(launch.options);
+  orchestrator.insert(orchestrator.end(), multihost.begin(), multihost.end());
   if (launch.grant_window > 0) {
     orchestrator.push_back("--grant-window");
     orchestrator.push_back(std::to_string(launch.grant_window));
@@ -229,7 +296,16 @@ int LaunchDdsRun(const DdsLaunch& launch) {
   }
   // Participants end on their own once the run is over (or within 2 s of losing the
   // orchestrator); after that they are stopped.
-  return children.WaitAll(primary, std::chrono::milliseconds(5000));
+  const int status = children.WaitAll(primary, std::chrono::milliseconds(5000));
+  if (status != 0) {
+    try {
+      RecordLostOrchestrator(launch, primary, children.DescribeExit(primary));
+    } catch (const std::exception& error) {
+      fmt::print(stderr, "kneecosim: cannot write the run record: {}\n", error.what());
+    }
+  }
+  CleanStaleSharedMemory();  // what the killed processes (if any) left behind
+  return status;
 }
 
 }  // namespace kneecosim

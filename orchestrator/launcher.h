@@ -27,6 +27,10 @@ std::string ParticipantExecutable(Role role);
 /// The argument list of a participant process.
 std::vector<std::string> ParticipantArguments(Role role, const DdsOptions& options);
 
+/// `--security DIR` (absolute) and `--discovery-server HOST:PORT` as set in `options`, for the
+/// orchestrator and participant command lines (docs/multihost.md).
+std::vector<std::string> MultihostArguments(const DdsOptions& options);
+
 /// Child processes of this process, spawned and reaped together.
 class ChildProcesses {
  public:
@@ -49,6 +53,9 @@ class ChildProcesses {
 
   /// True if SIGINT or SIGTERM was received during WaitAll.
   bool interrupted() const { return interrupted_; }
+
+  /// How `pid` ended ("exit status 1", "killed by Killed"), or "" if it is running or unknown.
+  std::string DescribeExit(pid_t pid) const;
 
  private:
   struct Child {

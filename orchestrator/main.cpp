@@ -6,12 +6,18 @@
 // 2 bad input (nothing written).
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <CLI/CLI.hpp>
+#include <chrono>
 #include <cstring>
 #include <filesystem>
+#include <memory>
 
 #include "config/scenario_loader.h"
+#include "dds/dds_cli.h"
+#include "dds/discovery_server.h"
+#include "dds/shm_cleanup.h"
 #include "dds/signal_watcher.h"
 #include "model/errors.h"
 #include "orchestrator/dds_run.h"
@@ -31,6 +37,7 @@ struct Options {
   std::string transport = "default";
   std::int64_t grant_window = kDefaultGrantWindow;
   bool no_plots = false;
+  bool start_discovery_server = false;
 };
 
 /// Clears the signal handler before the orchestrator it refers to is destroyed.
@@ -49,6 +56,12 @@ int Run(Options& options, SignalWatcher& watcher) {
                     options.scenario_file, scenario.sweep->key));
   }
   options.dds.transport = ParseDdsTransport(options.transport);
+  options.dds.identity = "orchestrator";
+  ValidateMultihostOptions(options.dds);
+  if (options.start_discovery_server && options.dds.discovery_server.empty()) {
+    throw ConfigError(
+        "--start-discovery-server: needs --discovery-server HOST:PORT (the address to serve on)");
+  }
   if (options.dds.run_id.empty()) options.dds.run_id = MakeRunId();
   ValidateRunId(options.dds.run_id);
   if (options.out_created) {
@@ -62,6 +75,13 @@ int Run(Options& options, SignalWatcher& watcher) {
                     options.out));
   }
 
+  const auto created = std::chrono::steady_clock::now();
+  // Before the orchestrator's own participant, which is one of its clients.
+  std::unique_ptr<DiscoveryServer> discovery_server;
+  if (options.start_discovery_server) {
+    discovery_server = std::make_unique<DiscoveryServer>(
+        ParseDiscoveryServer(options.dds.discovery_server), options.dds);
+  }
   DdsOrchestrator orchestrator(options.dds, scenario, options.grant_window);
   HandlerReset reset{watcher};
   watcher.SetHandler([&orchestrator](int signal) {
@@ -81,9 +101,14 @@ int Run(Options& options, SignalWatcher& watcher) {
     throw;
   }
   for (const JoinedParticipant& p : joined) {
-    fmt::print("kneecosim-orchestrator: {} joined from {} pid {}\n", RoleName(p.role), p.host,
-               p.pid);
+    fmt::print("kneecosim-orchestrator: {} joined from {} pid {} ({})\n", RoleName(p.role), p.host,
+               p.pid, fmt::join(orchestrator.Addresses(p), ", "));
   }
+  // Discovery, handshake and matching of every endpoint (docs/multihost.md quotes these).
+  fmt::print(
+      "kneecosim-orchestrator: all joined and matched {:.3f} s after the orchestrator's "
+      "participant was created\n",
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - created).count());
   std::fflush(stdout);
 
   const fs::path folder =
@@ -129,6 +154,10 @@ int main(int argc, char** argv) {
                  "Steps granted ahead of the last complete row")
       ->check(CLI::Range(1, 100000));
   app.add_flag("--no-plots", options.no_plots, "Skip the PNG plots");
+  AddMultihostOptions(app, options.dds);
+  app.add_flag("--start-discovery-server", options.start_discovery_server,
+               "Serve as the Discovery Server (in this process) on the --discovery-server "
+               "address, with discovery periods tuned to 50 ms");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {
@@ -136,6 +165,10 @@ int main(int argc, char** argv) {
     return status == 0 ? 0 : 2;
   }
   try {
+    CleanStaleSharedMemory();  // what killed processes left behind (dds/shm_cleanup.h)
+    struct CleanupAtExit {
+      ~CleanupAtExit() { CleanStaleSharedMemory(); }
+    } cleanup_at_exit;
     SignalWatcher watcher;  // before any DDS thread exists
     return Run(options, watcher);
   } catch (const ConfigError& error) {

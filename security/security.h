@@ -57,7 +57,7 @@ struct TopicAccess {
 
 /// The access policy. Topic names as in dds/bus.h (docs/dds.md); a topic missing here cannot be
 /// used at all once security is on.
-inline constexpr std::array<TopicAccess, 11> kTopicAccess{{
+inline constexpr std::array<TopicAccess, 14> kTopicAccess{{
     {"kneecosim/announce", kParticipants, kOrchestrator},
     {"kneecosim/announce_ack", kOrchestrator, kParticipants},
     {"kneecosim/config", kOrchestrator, kParticipants},
@@ -66,6 +66,10 @@ inline constexpr std::array<TopicAccess, 11> kTopicAccess{{
     {"kneecosim/left_leg/state", kLeftLeg, kRightLeg | kCrank | kOrchestrator},
     {"kneecosim/right_leg/state", kRightLeg, kCrank | kOrchestrator},
     {"kneecosim/crank/state", kCrank, kLeftLeg | kRightLeg | kOrchestrator},
+    // Each role's states in batches, for the orchestrator's trajectory.
+    {"kneecosim/left_leg/record", kLeftLeg, kOrchestrator},
+    {"kneecosim/right_leg/record", kRightLeg, kOrchestrator},
+    {"kneecosim/crank/record", kCrank, kOrchestrator},
     {"kneecosim/done", kParticipants, kOrchestrator},
     {"kneecosim/abort", kAllRoles, kAllRoles},
     // The observer reads everything and writes nothing.

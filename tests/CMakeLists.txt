@@ -24,3 +24,7 @@ set_tests_properties(plot_script PROPERTIES LABELS unit TIMEOUT 120)
 
 add_subdirectory(security)
 add_subdirectory(multiprocess)
+add_subdirectory(inspect)
+add_subdirectory(faults)
+add_subdirectory(secure)
+add_subdirectory(multihost)

@@ -1,0 +1,133 @@
+// `kneecosim topics | echo | hz | record`: the command-line face of dds/inspect.h.
+
+#include "app/inspect_commands.h"
+
+#include <memory>
+#include <string>
+
+#include "dds/dds_options.h"
+#include "dds/inspect.h"
+
+namespace kneecosim {
+namespace {
+
+/// What every inspection command is told.
+struct CommonOptions {
+  int domain = 0;
+  std::string dds_transport = "default";
+  std::string run_id;
+};
+
+/// Everything the four commands are told (filled while parsing, read by the action).
+struct InspectCommandOptions {
+  CommonOptions common;
+  double discovery_s = 2.0;
+  inspect::EchoOptions echo;
+  std::string echo_format = "text";
+  inspect::HzOptions hz;
+  std::string record_out;
+  std::string record_format = "csv";
+  inspect::RecordOptions record;
+};
+
+void AddCommonOptions(CLI::App* command, CommonOptions& common, bool with_run_id) {
+  command->add_option("--domain", common.domain, "DDS domain id of the run")
+      ->check(CLI::Range(0, 232));
+  command
+      ->add_option("--dds-transport", common.dds_transport,
+                   "default: Fast DDS defaults (shared memory + UDP, data-sharing); shm: shared "
+                   "memory only; udp: UDPv4 only (needed from another host, or for tshark)")
+      ->check(CLI::IsMember({"default", "shm", "udp"}));
+  if (with_run_id) {
+    command->add_option("--run-id", common.run_id, "Only samples of this run (default: any)");
+  }
+}
+
+DdsOptions ToDdsOptions(const CommonOptions& common) {
+  DdsOptions dds;
+  dds.domain_id = common.domain;
+  dds.transport = ParseDdsTransport(common.dds_transport);
+  if (!common.run_id.empty()) ValidateRunId(common.run_id);
+  dds.run_id = common.run_id;
+  return dds;
+}
+
+}  // namespace
+
+void AddInspectCommands(CLI::App& app, std::function<int()>& action) {
+  const auto options = std::make_shared<InspectCommandOptions>();
+
+  CLI::App* topics = app.add_subcommand(
+      "topics",
+      "List the participants (role, host, pid, run id) and topics (type, writers, readers, QoS) "
+      "of a DDS domain, from live discovery");
+  AddCommonOptions(topics, options->common, false);
+  topics->add_option("--wait", options->discovery_s, "Seconds to listen to discovery (default 2)")
+      ->check(CLI::PositiveNumber);
+  topics->callback([options, &action] {
+    action = [options] {
+      return inspect::RunTopics(ToDdsOptions(options->common), options->discovery_s);
+    };
+  });
+
+  CLI::App* echo = app.add_subcommand(
+      "echo", "Print the samples of a kneecosim topic as they arrive, one per line (passive)");
+  echo->add_option("topic", options->echo.topic, "Topic, e.g. kneecosim/left_leg/state")
+      ->required();
+  AddCommonOptions(echo, options->common, true);
+  echo->add_option("--count", options->echo.count, "Stop after N samples (default: until Ctrl-C)")
+      ->check(CLI::NonNegativeNumber);
+  echo->add_option("--format", options->echo_format, "text (default), json or csv");
+  echo->add_option("--timeout", options->echo.timeout_s,
+                   "Exit 1 if --count samples have not arrived within S seconds (default: wait)")
+      ->check(CLI::NonNegativeNumber);
+  echo->callback([options, &action] {
+    action = [options] {
+      inspect::EchoOptions echo_options = options->echo;
+      echo_options.format = inspect::ParseEchoFormat(options->echo_format);
+      inspect::ValidateTopic(echo_options.topic);
+      return inspect::RunEcho(ToDdsOptions(options->common), echo_options);
+    };
+  });
+
+  CLI::App* hz = app.add_subcommand(
+      "hz", "Sample rate of a kneecosim topic and the spread of its inter-arrival times");
+  hz->add_option("topic", options->hz.topic, "Topic, e.g. kneecosim/crank/state")->required();
+  AddCommonOptions(hz, options->common, true);
+  hz->add_option("--window", options->hz.window_s,
+                 "Moving window and print period in seconds (default 1)")
+      ->check(CLI::PositiveNumber);
+  hz->add_option("--count", options->hz.count, "Stop after N windows (default: until Ctrl-C)")
+      ->check(CLI::NonNegativeNumber);
+  hz->callback([options, &action] {
+    action = [options] {
+      inspect::ValidateTopic(options->hz.topic);
+      return inspect::RunHz(ToDdsOptions(options->common), options->hz);
+    };
+  });
+
+  CLI::App* record = app.add_subcommand(
+      "record",
+      "Write every topic of one run to files (CSV per topic or JSON lines) until it is done "
+      "(passive; start it before or during the run, on any host of the domain)");
+  record->add_option("--out", options->record_out, "New folder to write (must not exist)")
+      ->required();
+  AddCommonOptions(record, options->common, true);
+  record->add_option("--format", options->record_format, "csv (default) or jsonl");
+  record->add_flag("--reliable-state", options->record.reliable_state,
+                   "Read the per-step state topics RELIABLE too (lossless, slows the lockstep)");
+  record
+      ->add_option("--timeout", options->record.timeout_s,
+                   "Exit 1 if no run is done within S seconds (default: wait, Ctrl-C stops)")
+      ->check(CLI::NonNegativeNumber);
+  record->callback([options, &action] {
+    action = [options] {
+      inspect::RecordOptions record_options = options->record;
+      record_options.format = inspect::ParseRecordFormat(options->record_format);
+      record_options.out = options->record_out;
+      return inspect::RunRecord(ToDdsOptions(options->common), record_options);
+    };
+  });
+}
+
+}  // namespace kneecosim

@@ -1,0 +1,353 @@
+#!/bin/bash
+# Fault-injection tests (ctest label `faults`): the real executables, killed, interrupted,
+# duplicated, mismatched, fed NaN, run side by side. docs/faults.md lists the cases and the
+# measured times.
+#   faults_test.sh BIN_DIR SCENARIO_DIR DOMAIN CASE [ARGS...]
+# Cases:
+#   crash ROLE WHEN       kill -9 ROLE (left-leg, right-leg, crank, orchestrator) of a
+#                         `kneecosim run` at WHEN (early: right after the join; late: once 3000
+#                         rows are on disk): detection < 3 s naming role, host/pid and last row,
+#                         run.json aborted, partial trajectory kept, no process left after 5 s
+#   signal SIG            SIGINT or SIGTERM to `kneecosim run` mid-run: clean abort, same checks
+#   join_missing          orchestrator + left leg only, --join-timeout 2: exit 1 naming the rest
+#   duplicate             two cranks: exit 1 naming both (host and pid), nothing recorded
+#   identity build|protocol  a left leg of another build id / protocol version is refused with
+#                         both versions in the message
+#   numerical cvode|nan|inf  CVODE failure (--set model.c=1e300) or an injected NaN/Inf
+#                         (KNEECOSIM_FAULT_INJECT): role, step, time, value in run.json's reason
+#   isolation             two `kneecosim run` at once on one domain: each byte-identical to inproc
+#   shm N                 N crash runs in a row (private /dev/shm): no more Fast DDS files after N
+#                         than after one
+#   no_overwrite          an existing --out folder is refused (exit 2) and left untouched
+# Prints "measured: ..." lines (seconds) for docs/faults.md. Every child is killed by the EXIT
+# trap; every wait is bounded (the short sleeps below are polling slices of bounded waits).
+set -uo pipefail
+
+if [[ $# -lt 4 ]]; then
+  echo "usage: $0 BIN_DIR SCENARIO_DIR DOMAIN CASE [ARGS...]" >&2
+  exit 64
+fi
+bin=$(realpath "$1")
+scenarios=$(realpath "$2")
+domain=$3
+case_name=$4
+shift 4
+work=$(mktemp -d)
+pids=()
+cleanup() {
+  for pid in "${pids[@]}"; do
+    pkill -9 -P "$pid" 2>/dev/null
+    kill -9 "$pid" 2>/dev/null
+  done
+  wait 2>/dev/null
+  rm -rf "$work"
+}
+trap cleanup EXIT
+
+fail() {
+  echo "FAIL ($case_name $*)" >&2
+  for log in "$work"/*.log; do
+    [[ -f $log ]] && { echo "--- $(basename "$log")" >&2; tail -n 30 "$log" >&2; }
+  done
+  [[ -f $work/run/run.json ]] && { echo "--- run.json" >&2; head -c 3000 "$work/run/run.json" >&2; }
+  exit 1
+}
+
+now() { date +%s.%N; }
+elapsed() { echo "$(now) - $1" | bc; }
+less_than() { (($(echo "$1 < $2" | bc))); }
+
+# Waits up to $2 seconds for process $1 to exit; returns its status (124 on timeout).
+wait_for() {
+  local pid=$1 seconds=$2
+  local deadline=$((SECONDS + seconds))
+  while kill -0 "$pid" 2>/dev/null; do
+    ((SECONDS >= deadline)) && return 124
+    sleep 0.02
+  done
+  wait "$pid"
+}
+
+# Waits up to $3 s until file $1 matches grep pattern $2.
+wait_for_text() {
+  local file=$1 pattern=$2 seconds=$3
+  local deadline=$((SECONDS + seconds))
+  until grep -q -- "$pattern" "$file" 2>/dev/null; do
+    ((SECONDS >= deadline)) && fail "waited $seconds s for '$pattern' in $(basename "$file")"
+    sleep 0.02
+  done
+}
+
+# Waits up to $3 s until file $1 has at least $2 lines.
+wait_for_rows() {
+  local file=$1 rows=$2 seconds=$3
+  local deadline=$((SECONDS + seconds))
+  until [[ -f $file ]] && (($(wc -l <"$file") >= rows)); do
+    ((SECONDS >= deadline)) && fail "waited $seconds s for $rows rows in $file"
+    sleep 0.02
+  done
+}
+
+# The pid of child executable $2 of process $1.
+child_pid() {
+  local parent=$1 name=$2 deadline=$((SECONDS + 10)) pid
+  while true; do
+    pid=$(pgrep -P "$parent" -f "^$bin/$name( |$)" | head -1)
+    [[ -n $pid ]] && { echo "$pid"; return; }
+    ((SECONDS >= deadline)) && return 1
+    sleep 0.02
+  done
+}
+
+# Starts `kneecosim run` of the paper scenario (long) in the background: $launcher, $log.
+start_run() {
+  log=$work/run.log
+  "$bin/kneecosim" run "$scenarios/paper.toml" --set cosim.t_end=600 --no-plots \
+    --out "$work/run" --domain "$domain" "$@" >"$log" 2>&1 &
+  launcher=$!
+  pids+=("$launcher")
+  children=()
+  for name in kneecosim-orchestrator kneecosim-left-leg kneecosim-right-leg kneecosim-crank; do
+    children+=("$(child_pid "$launcher" "$name")") || fail "$name was not started"
+  done
+  pids+=("${children[@]}")
+}
+
+# Every child of the run is gone.
+assert_no_child_left() {
+  for pid in "${children[@]}"; do
+    if kill -0 "$pid" 2>/dev/null; then fail "process $pid is still running"; fi
+  done
+}
+
+assert_aborted_record() {
+  local json=$work/run/run.json
+  [[ -f $json ]] || fail "no run.json"
+  grep -q '"status": "aborted"' "$json" || fail "run.json does not say aborted"
+  grep -q '"reason": ' "$json" || fail "run.json gives no reason"
+  [[ -f $work/run/trajectory.csv.partial ]] || fail "the partial trajectory was not kept"
+  [[ ! -e $work/run/trajectory.csv ]] || fail "a trajectory.csv looks complete"
+  for pattern in "$@"; do
+    grep -q -- "$pattern" "$json" || fail "run.json's reason lacks '$pattern'"
+  done
+}
+
+reference() {
+  "$bin/kneecosim" run "$scenarios/paper.toml" --transport inproc --no-plots \
+    --out "$work/inproc" "$@" >"$work/inproc.log" 2>&1 || fail "inproc run failed"
+}
+
+case $case_name in
+  crash)
+    role=$1 when=$2
+    start_run
+    wait_for_text "$log" "crank joined" 20
+    if [[ $when == late ]]; then
+      wait_for_rows "$work/run/trajectory.csv.partial" 3000 60
+    fi
+    victim=$(child_pid "$launcher" "kneecosim-$role")
+    kill -9 "$victim"
+    killed_at=$(now)
+    role_name=${role//-/_}
+    if [[ $role == orchestrator ]]; then
+      wait_for_text "$log" "orchestrator lost" 10
+      detected=$(elapsed "$killed_at")
+    else
+      wait_for_text "$log" "lost $role_name (" 10
+      detected=$(elapsed "$killed_at")
+    fi
+    wait_for "$launcher" 10
+    status=$?
+    exited=$(elapsed "$killed_at")
+    [[ $status -ne 0 && $status -ne 124 ]] || fail "kneecosim run exited with $status"
+    assert_no_child_left
+    less_than "$detected" 3 || fail "detection took $detected s"
+    less_than "$exited" 5 || fail "the processes took $exited s to exit"
+    if [[ $role == orchestrator ]]; then
+      assert_aborted_record "kneecosim-orchestrator (pid $victim) killed"
+      grep -q "last complete trajectory row written: " "$work/run/run.json" ||
+        fail "the record does not give the last row"
+    else
+      grep -q "lost $role_name ([^ ]* pid $victim)" "$log" || fail "the message lacks host/pid"
+      grep -q "lost $role_name.*last complete trajectory row: " "$log" ||
+        fail "the message lacks the last row"
+      assert_aborted_record "lost $role_name"
+    fi
+    echo "measured: crash $role $when detection $detected all_exited $exited"
+    echo "ok: kill -9 $role ($when): $(grep -o "lost $role_name (.*\|orchestrator lost.*" "$log" | head -1)"
+    ;;
+
+  signal)
+    signal=$1
+    start_run
+    wait_for_rows "$work/run/trajectory.csv.partial" 1000 60
+    kill -"$signal" "$launcher"
+    sent_at=$(now)
+    wait_for "$launcher" 10
+    status=$?
+    exited=$(elapsed "$sent_at")
+    [[ $status -ne 0 && $status -ne 124 ]] || fail "kneecosim run exited with $status"
+    assert_no_child_left
+    less_than "$exited" 3 || fail "took $exited s to stop"
+    assert_aborted_record "interrupted by"
+    echo "measured: signal $signal all_exited $exited"
+    echo "ok: SIG$signal: clean abort in $exited s"
+    ;;
+
+  join_missing)
+    "$bin/kneecosim-orchestrator" "$scenarios/paper.toml" --join-timeout 2 --no-plots \
+      --out "$work/run" --domain "$domain" >"$work/orchestrator.log" 2>&1 &
+    orchestrator=$!
+    pids+=("$orchestrator")
+    "$bin/kneecosim-left-leg" --domain "$domain" --join-timeout 5 >"$work/left.log" 2>&1 &
+    pids+=($!)
+    wait_for "$orchestrator" 15
+    status=$?
+    [[ $status -eq 1 ]] || fail "orchestrator exited with $status, expected 1"
+    grep -q "missing right_leg, crank" "$work/orchestrator.log" || fail "missing roles not named"
+    [[ ! -e $work/run ]] || fail "an output folder was created"
+    wait_for "${pids[1]}" 5
+    status=$?
+    [[ $status -eq 1 ]] || fail "left leg exited with $status, expected 1"
+    echo "ok: $(grep -o 'join timeout.*' "$work/orchestrator.log")"
+    ;;
+
+  duplicate)
+    "$bin/kneecosim-orchestrator" "$scenarios/paper.toml" --set cosim.t_end=1 --no-plots \
+      --out "$work/run" --domain "$domain" >"$work/orchestrator.log" 2>&1 &
+    orchestrator=$!
+    pids+=("$orchestrator")
+    # No right leg: the roster cannot be complete before both cranks have announced, so the
+    # duplicate is seen while joining whatever the timing (a duplicate that comes after the
+    # run started is refused and the run goes on: the roster was fixed before it came).
+    for name in crank crank left-leg; do
+      "$bin/kneecosim-$name" --domain "$domain" >>"$work/$name.log" 2>&1 &
+      pids+=($!)
+    done
+    wait_for "$orchestrator" 20
+    status=$?
+    [[ $status -eq 1 ]] || fail "orchestrator exited with $status, expected 1"
+    grep -Eq "two crank participants for run [^:]*: [^ ]+ pid ${pids[1]} and [^ ]+ pid ${pids[2]}|two crank participants for run [^:]*: [^ ]+ pid ${pids[2]} and [^ ]+ pid ${pids[1]}" \
+      "$work/orchestrator.log" || fail "the message does not name both (host and pid)"
+    [[ ! -e $work/run ]] || fail "an output folder was created"
+    for pid in "${pids[@]:1}"; do
+      wait_for "$pid" 10
+      status=$?
+      [[ $status -eq 1 ]] || fail "participant $pid exited with $status, expected 1"
+    done
+    echo "ok: $(grep -o 'two crank participants.*' "$work/orchestrator.log" | head -1)"
+    ;;
+
+  identity)
+    kind=$1
+    if [[ $kind == build ]]; then
+      hook=(env KNEECOSIM_TEST_BUILD_ID=0.0.0+other-build)
+      expected="(build 0.0.0+other-build)"
+    else
+      hook=(env KNEECOSIM_TEST_PROTOCOL_VERSION=99)
+      expected="speaks protocol 99"
+    fi
+    "$bin/kneecosim-orchestrator" "$scenarios/paper.toml" --set cosim.t_end=1 --no-plots \
+      --out "$work/run" --domain "$domain" >"$work/orchestrator.log" 2>&1 &
+    orchestrator=$!
+    pids+=("$orchestrator")
+    "${hook[@]}" "$bin/kneecosim-left-leg" --domain "$domain" >"$work/left-leg.log" 2>&1 &
+    left=$!
+    pids+=("$left")
+    for name in right-leg crank; do
+      "$bin/kneecosim-$name" --domain "$domain" >"$work/$name.log" 2>&1 &
+      pids+=($!)
+    done
+    wait_for "$orchestrator" 20
+    status=$?
+    [[ $status -eq 1 ]] || fail "orchestrator exited with $status, expected 1"
+    grep -F -q "$expected" "$work/orchestrator.log" || fail "no '$expected' in the message"
+    grep -q "the orchestrator of run .* protocol 1 (build [^)]*)" "$work/orchestrator.log" ||
+      fail "the orchestrator's own version is not in the message"
+    wait_for "$left" 10
+    status=$?
+    [[ $status -eq 1 ]] || fail "the left leg exited with $status, expected 1"
+    grep -q "refused it" "$work/left-leg.log" || fail "the left leg does not say it was refused"
+    echo "ok: $(grep -o 'left_leg (.*speaks.*' "$work/orchestrator.log" | head -1)"
+    ;;
+
+  numerical)
+    kind=$1
+    case $kind in
+      cvode) extra=(--set model.c=1e300) env_hook=() patterns=(left_leg "step 0") ;;
+      nan) extra=() env_hook=(KNEECOSIM_FAULT_INJECT=crank:500:nan) patterns=("crank: state\\[0\\] = nan at step 501 (t = 0.501 s)") ;;
+      inf) extra=() env_hook=(KNEECOSIM_FAULT_INJECT=right_leg:1200:inf) patterns=("right_leg: state\\[0\\] = inf at step 1201 (t = 1.201 s)") ;;
+    esac
+    env "${env_hook[@]}" "$bin/kneecosim" run "$scenarios/paper.toml" --set cosim.t_end=3 \
+      "${extra[@]}" --no-plots --out "$work/run" --domain "$domain" >"$work/run.log" 2>&1 &
+    launcher=$!
+    pids+=("$launcher")
+    wait_for "$launcher" 30
+    status=$?
+    [[ $status -eq 1 ]] || fail "kneecosim run exited with $status, expected 1"
+    assert_aborted_record "${patterns[@]}"
+    echo "ok: $(grep -o '"reason": .*' "$work/run/run.json" | head -c 300)"
+    ;;
+
+  isolation)
+    reference --set cosim.t_end=2
+    for i in 1 2; do
+      "$bin/kneecosim" run "$scenarios/paper.toml" --set cosim.t_end=2 --no-plots \
+        --out "$work/run-$i" --domain "$domain" >"$work/run-$i.log" 2>&1 &
+      pids+=($!)
+    done
+    for i in 1 2; do
+      wait_for "${pids[$((i - 1))]}" 60 || fail "run $i exited with $?"
+      cmp "$work/inproc/trajectory.csv" "$work/run-$i/trajectory.csv" ||
+        fail "run $i differs from the run alone"
+    done
+    id1=$(grep -o '"run_id": "[^"]*"' "$work/run-1/run.json")
+    id2=$(grep -o '"run_id": "[^"]*"' "$work/run-2/run.json")
+    [[ $id1 != "$id2" ]] || fail "both runs have $id1"
+    foreign=$(cat "$work"/run-*/run.json | grep -o '"foreign_samples_ignored": [0-9]*' |
+      grep -o '[0-9]*$' | paste -sd+ | bc)
+    ((foreign > 0)) || fail "neither run counted the other's samples"
+    echo "ok: two runs at once on domain $domain, each byte-identical alone ($foreign foreign samples ignored)"
+    ;;
+
+  shm)
+    count=$1
+    if [[ ${KNEECOSIM_PRIVATE_SHM:-} != 1 ]]; then
+      # A private /dev/shm for this test only, so that other processes' files do not count.
+      exec env KNEECOSIM_PRIVATE_SHM=1 unshare -m bash -c \
+        'mount -t tmpfs -o size=512m tmpfs /dev/shm && exec bash "$0" "$@"' "$0" "$bin" \
+        "$scenarios" "$domain" shm "$count"
+    fi
+    files() { find /dev/shm -maxdepth 1 \( -name 'fastrtps_*' -o -name 'fast_datasharing_*' -o -name 'sem.fastrtps_*' \) | wc -l; }
+    after_one=0
+    for ((i = 1; i <= count; i++)); do
+      rm -rf "$work/run"
+      start_run
+      wait_for_text "$log" "crank joined" 20
+      wait_for_rows "$work/run/trajectory.csv.partial" 2 20
+      for pid in "${children[@]}"; do kill -9 "$pid"; done
+      wait_for "$launcher" 10
+      ((i == 1)) && after_one=$(files)
+    done
+    after_all=$(files)
+    echo "measured: shm files after 1 crash run $after_one, after $count $after_all"
+    ((after_all <= after_one)) || { ls -la /dev/shm >&2; fail "$after_all files after $count runs, $after_one after one"; }
+    echo "ok: $after_all Fast DDS files in /dev/shm after $count crash runs ($after_one after one)"
+    ;;
+
+  no_overwrite)
+    mkdir -p "$work/run" && echo "earlier" >"$work/run/trajectory.csv"
+    "$bin/kneecosim" run "$scenarios/paper.toml" --set cosim.t_end=1 --no-plots \
+      --out "$work/run" --domain "$domain" >"$work/run.log" 2>&1
+    status=$?
+    [[ $status -eq 2 ]] || fail "exit status $status, expected 2"
+    [[ $(cat "$work/run/trajectory.csv") == earlier && $(ls "$work/run" | wc -l) -eq 1 ]] ||
+      fail "the existing folder was changed"
+    echo "ok: $(cat "$work/run.log")"
+    ;;
+
+  *)
+    echo "unknown case $case_name" >&2
+    exit 64
+    ;;
+esac

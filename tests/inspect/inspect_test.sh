@@ -1,0 +1,244 @@
+#!/bin/bash
+# Inspection tests: `topics`, `echo`, `hz` and `record` against a real `kneecosim run` over DDS.
+#   inspect_test.sh BIN_DIR INSPECT SCENARIO_DIR DOMAIN CASE [ARGS...]
+# BIN_DIR holds kneecosim and the four kneecosim-* executables; INSPECT runs the inspection
+# commands (`kneecosim` itself, or the test driver kneecosim-inspect-test); DOMAIN is a DDS
+# domain id of this test alone. Cases:
+#   topics             during a run: the four processes with role, host, pid and run id; every
+#                      project topic with its type, writer/reader counts and QoS
+#   echo               echo in text, json and csv started before a run print the samples; the
+#                      run (with them attached) is byte-identical to --transport inproc
+#   hz                 during a run: rate and spread lines, a plausible rate
+#   record TRANSPORT   record started before a run: done seen, record.json written, the
+#                      left/right/crank columns equal trajectory.csv's for every step (string
+#                      equality of the %.17g numbers); the run is byte-identical to inproc
+#   bad_input          unknown topic, bad format, existing --out: exit 2, one-line error
+# Every child is killed by the EXIT trap; every wait is bounded.
+set -uo pipefail
+
+if [[ $# -lt 5 ]]; then
+  echo "usage: $0 BIN_DIR INSPECT SCENARIO_DIR DOMAIN CASE [ARGS...]" >&2
+  exit 64
+fi
+bin=$(realpath "$1")
+inspect=$(realpath "$2")
+scenarios=$(realpath "$3")
+domain=$4
+case_name=$5
+shift 5
+work=$(mktemp -d)
+pids=()
+cleanup() {
+  for pid in "${pids[@]}"; do kill -9 "$pid" 2>/dev/null; done
+  wait 2>/dev/null
+  rm -rf "$work"
+}
+trap cleanup EXIT
+
+fail() {
+  echo "FAIL ($case_name): $*" >&2
+  for log in "$work"/*.log; do
+    [[ -f $log ]] && { echo "--- $(basename "$log")" >&2; tail -n 20 "$log" >&2; }
+  done
+  exit 1
+}
+
+# Waits up to $2 seconds for process $1 to exit; returns its status (124 on timeout).
+wait_for() {
+  local pid=$1 seconds=$2
+  local deadline=$((SECONDS + seconds))
+  while kill -0 "$pid" 2>/dev/null; do
+    ((SECONDS >= deadline)) && return 124
+    sleep 0.05
+  done
+  wait "$pid"
+}
+
+# Waits up to $3 seconds for file $1 to contain the text $2.
+wait_for_text() {
+  local file=$1 text=$2 seconds=$3
+  local deadline=$((SECONDS + seconds))
+  until grep -q -- "$text" "$file" 2>/dev/null; do
+    ((SECONDS >= deadline)) && fail "no '$text' in $(basename "$file") within $seconds s"
+    sleep 0.05
+  done
+}
+
+# Starts `kneecosim run SCENARIO` over DDS in the background (run id $run_id, out $work/run).
+start_run() {
+  local scenario=$1
+  shift
+  "$bin/kneecosim" run "$scenarios/$scenario.toml" --transport dds --domain "$domain" \
+    --run-id "$run_id" --no-plots --out "$work/run" "$@" >"$work/run.log" 2>&1 &
+  run_pid=$!
+  pids+=("$run_pid")
+}
+
+# Starts an inspection command in the background; its stdout goes to $work/$1.out, stderr to
+# $work/$1.log. Sets last_pid.
+start_tool() {
+  local name=$1
+  shift
+  "$inspect" "$@" >"$work/$name.out" 2>"$work/$name.log" &
+  last_pid=$!
+  pids+=("$last_pid")
+}
+
+# Blocks until the run is stepping: one left-leg state sample of this run has been seen.
+wait_until_stepping() {
+  "$inspect" echo kneecosim/left_leg/state --domain "$domain" --run-id "$run_id" --count 1 \
+    --timeout 30 >"$work/probe.out" 2>"$work/probe.log" || fail "the run never started stepping"
+}
+
+# trajectory.csv of an inproc run of the same scenario equals the DDS run's.
+compare_with_inproc() {
+  local scenario=$1
+  shift
+  "$bin/kneecosim" run "$scenarios/$scenario.toml" --transport inproc --no-plots \
+    --out "$work/inproc" "$@" >"$work/inproc.log" 2>&1 || fail "inproc run failed"
+  cmp "$work/inproc/trajectory.csv" "$work/run/trajectory.csv" ||
+    fail "the DDS run watched by the tools differs from --transport inproc"
+}
+
+run_id="inspect-test-$domain-$$"
+case $case_name in
+  topics)
+    start_run paper --set cosim.t_end=10
+    wait_until_stepping
+    "$inspect" topics --domain "$domain" --wait 1.5 >"$work/topics.out" 2>"$work/topics.log" ||
+      fail "topics exited non-zero"
+    cat "$work/topics.out"
+    for role in orchestrator left_leg right_leg crank; do
+      # host and pid come from the participant user data ("kneecosim host=H pid=P"), "-" from a
+      # build whose Domain does not write it.
+      grep -Eq "^  $role +[^ ]+ +([0-9]+|-)  $run_id\$" "$work/topics.out" ||
+        fail "no participant line 'role host pid run id' for $role"
+    done
+    # Writers and readers as docs/dds.md has them (the probe echo has left by now).
+    for expected in \
+      "kneecosim/config +kneecosim::RunConfigMsg +1 +3 .*w:TRANSIENT_LOCAL" \
+      "kneecosim/grant +kneecosim::StepGrantMsg +1 +3 " \
+      "kneecosim/left_leg/state +kneecosim::LegStateMsg +1 +2 +r:RELIABLE w:RELIABLE +r:VOLATILE w:VOLATILE" \
+      "kneecosim/right_leg/state +kneecosim::LegStateMsg +1 +1 " \
+      "kneecosim/crank/state +kneecosim::CrankStateMsg +1 +2 " \
+      "kneecosim/left_leg/record +kneecosim::LegRecordMsg +1 +1 " \
+      "kneecosim/crank/record +kneecosim::CrankRecordMsg +1 +1 " \
+      "kneecosim/abort +kneecosim::AbortMsg +4 +4 "; do
+      grep -Eq "^  $expected" "$work/topics.out" || fail "topics lacks a line like '$expected'"
+    done
+    grep -q "(foreign)\|type mismatch" "$work/topics.out" && fail "a kneecosim topic marked foreign"
+    wait_for "$run_pid" 60 || fail "the run failed with topics watching"
+    ;;
+
+  echo)
+    start_tool echo_json echo kneecosim/left_leg/state --domain "$domain" --format json --count 5
+    json_pid=$last_pid
+    start_tool echo_csv echo kneecosim/crank/record --domain "$domain" --format csv --count 2 \
+      --run-id "$run_id"
+    csv_pid=$last_pid
+    start_tool echo_text echo kneecosim/config --domain "$domain" --count 1
+    text_pid=$last_pid
+    for name in echo_json echo_csv echo_text; do wait_for_text "$work/$name.log" listening 20; done
+    start_run paper --set cosim.t_end=2
+    wait_for "$json_pid" 30 || fail "echo --format json did not print 5 samples"
+    wait_for "$csv_pid" 30 || fail "echo --format csv did not print 2 samples"
+    wait_for "$text_pid" 30 || fail "echo of kneecosim/config did not print it"
+    wait_for "$run_pid" 60 || fail "the run failed with echo attached"
+    [[ $(wc -l <"$work/echo_json.out") -eq 5 ]] || fail "echo --count 5 printed $(wc -l <"$work/echo_json.out") lines"
+    python3 - "$work/echo_json.out" "$run_id" <<'EOF' || fail "echo --format json is not JSON"
+import json, sys
+for line in open(sys.argv[1]):
+    sample = json.loads(line)
+    assert sample["run_id"] == sys.argv[2] and sample["role"] == "left_leg", sample
+    assert set(sample) == {"run_id", "step", "role", "q_rad", "qdot_rad_s", "drive_torque",
+                           "kink_torque", "kink_torque_rate"}, sample
+EOF
+    head -n 1 "$work/echo_csv.out" | grep -q "^run_id,step,theta_rad,omega_rad_s,q_ref_left_rad" ||
+      fail "echo --format csv has no header"
+    # Two batches of up to 32 steps each, one line per step.
+    (($(wc -l <"$work/echo_csv.out") >= 3)) || fail "echo --format csv printed too few rows"
+    grep -q "^run_id=$run_id step=-1 protocol_version=1 build_id=.* step_count=2000 scenario_json=" \
+      "$work/echo_text.out" || fail "echo of kneecosim/config: unexpected text"
+    compare_with_inproc paper --set cosim.t_end=2
+    ;;
+
+  hz)
+    start_run paper --set cosim.t_end=10
+    wait_until_stepping
+    "$inspect" hz kneecosim/crank/state --domain "$domain" --window 0.5 --count 2 \
+      >"$work/hz.out" 2>"$work/hz.log" || fail "hz exited non-zero"
+    cat "$work/hz.out"
+    [[ $(wc -l <"$work/hz.out") -eq 2 ]] || fail "hz --count 2 printed other than 2 lines"
+    # Lockstep over DDS runs at several hundred to thousands of steps per second.
+    awk '{ if ($2 != "rate" || $3 + 0 < 100) exit 1 }' "$work/hz.out" ||
+      fail "hz: no rate line, or a rate below 100 Hz"
+    grep -q "interval min .* ms  max .* ms  mean .* ms  std .* ms" "$work/hz.out" ||
+      fail "hz: no spread"
+    wait_for "$run_pid" 60 || fail "the run failed with hz watching"
+    ;;
+
+  record)
+    transport=$1
+    start_tool record record --out "$work/rec" --domain "$domain" --dds-transport "$transport" \
+      --timeout 60
+    record_pid=$last_pid
+    wait_for_text "$work/record.log" listening 20
+    start_run paper --set cosim.t_end=2 --dds-transport "$transport"
+    wait_for "$run_pid" 60 || fail "the run failed with record attached"
+    wait_for "$record_pid" 30 || fail "record did not finish with the run"
+    grep -q '"stopped_by": "done"' "$work/rec/record.json" || fail "record.json: not stopped by done"
+    grep -q "\"run_id\": \"$run_id\"" "$work/rec/record.json" || fail "record.json: wrong run id"
+    python3 - "$work/run/trajectory.csv" "$work/rec" <<'EOF' || fail "recorded states differ from trajectory.csv"
+import csv, sys
+trajectory = list(csv.DictReader(open(sys.argv[1])))
+def rows(name):
+    return {int(r["step"]): r for r in csv.DictReader(open(f"{sys.argv[2]}/{name}.csv"))}
+left, right = rows("kneecosim_left_leg_record"), rows("kneecosim_right_leg_record")
+crank = rows("kneecosim_crank_record")
+states = {n: rows(f"kneecosim_{n}_state") for n in ("left_leg", "right_leg", "crank")}
+checked_states = 0
+for step, row in enumerate(trajectory):
+    for side, record, state in (("left", left, states["left_leg"]),
+                                ("right", right, states["right_leg"])):
+        for table in (record, state):
+            if table is state and step not in state:
+                continue  # the state topics are read BEST_EFFORT
+            r = table[step]
+            got = (r["q_rad"], r["qdot_rad_s"], r["drive_torque"])
+            want = (row[f"{side}_q"], row[f"{side}_qdot"], row[f"{side}_torque"])
+            assert got == want, (side, step, got, want)
+            checked_states += table is state
+    for table in (crank, states["crank"]):
+        if table is states["crank"] and step not in table:
+            continue
+        got = (table[step]["theta_rad"], table[step]["omega_rad_s"])
+        assert got == (row["crank_theta"], row["crank_omega"]), ("crank", step, got)
+print(f"{len(trajectory)} steps equal in the record files; {checked_states} leg state rows too")
+EOF
+    compare_with_inproc paper --set cosim.t_end=2
+    ;;
+
+  bad_input)
+    "$inspect" echo kneecosim/nope --domain "$domain" >"$work/bad.out" 2>"$work/bad.log"
+    [[ $? -eq 2 ]] || fail "unknown topic: exit status not 2"
+    grep -q "topic 'kneecosim/nope': not a kneecosim topic; valid: kneecosim/config, " \
+      "$work/bad.log" || fail "unknown topic: no list of valid topics"
+    [[ $(wc -l <"$work/bad.log") -eq 1 ]] || fail "unknown topic: error is not one line"
+    "$inspect" hz kneecosim/nope --domain "$domain" >"$work/bad.out" 2>"$work/bad.log"
+    [[ $? -eq 2 ]] || fail "hz unknown topic: exit status not 2"
+    "$inspect" echo kneecosim/grant --format xml --domain "$domain" >"$work/bad.out" 2>"$work/bad.log"
+    [[ $? -eq 2 ]] || fail "bad --format: exit status not 2"
+    mkdir "$work/exists"
+    "$inspect" record --out "$work/exists" --domain "$domain" >"$work/bad.out" 2>"$work/bad.log"
+    [[ $? -eq 2 ]] || fail "existing --out: exit status not 2"
+    grep -q "already exists" "$work/bad.log" || fail "existing --out: no reason given"
+    [[ -z $(ls -A "$work/exists") ]] || fail "existing --out: something was written"
+    "$inspect" echo kneecosim/grant --run-id 'bad id!' --domain "$domain" >"$work/bad.out" 2>"$work/bad.log"
+    [[ $? -eq 2 ]] || fail "bad --run-id: exit status not 2"
+    ;;
+
+  *)
+    fail "unknown case $case_name"
+    ;;
+esac
+echo "PASS ($case_name)"

@@ -1,0 +1,158 @@
+// kneecosim_rogue_participant: an intruder for tests/secure. A plain Fast DDS participant (no
+// security, or with the certificates of `--security DIR --identity ID`, e.g. from another CA)
+// that tries to read the kneecosim state topics, or to inject forged crank states into a run.
+//   kneecosim_rogue_participant read DOMAIN SECONDS [--security DIR --identity ID]
+//   kneecosim_rogue_participant inject DOMAIN SECONDS RUN_ID [--security DIR --identity ID]
+// It prints one line `matched=N samples=M` (read: writers matched, samples received; inject:
+// readers matched, samples written) and exits 0; 3 if its participant cannot be created.
+// Every wait is bounded by SECONDS.
+
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "idl/kneecosimPubSubTypes.h"
+#include "security/security.h"
+
+namespace fdds = eprosima::fastdds::dds;
+using kneecosim::CrankStateMsg;
+using kneecosim::CrankStateMsgPubSubType;
+using ReturnCode_t = eprosima::fastrtps::types::ReturnCode_t;
+
+namespace {
+
+std::atomic<int> matched{0};
+std::atomic<long> samples{0};
+
+struct CountingReader final : fdds::DataReaderListener {
+  void on_data_available(fdds::DataReader* reader) override {
+    CrankStateMsg message;
+    fdds::SampleInfo info;
+    while (reader->take_next_sample(&message, &info) == ReturnCode_t::RETCODE_OK) {
+      if (info.valid_data) ++samples;
+    }
+  }
+  void on_subscription_matched(fdds::DataReader*,
+                               const fdds::SubscriptionMatchedStatus& status) override {
+    if (status.current_count_change > 0) matched += status.current_count_change;
+  }
+};
+
+struct CountingWriter final : fdds::DataWriterListener {
+  void on_publication_matched(fdds::DataWriter*,
+                              const fdds::PublicationMatchedStatus& status) override {
+    if (status.current_count_change > 0) matched += status.current_count_change;
+  }
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 4) {
+    std::fprintf(stderr,
+                 "usage: %s read|inject DOMAIN SECONDS [RUN_ID] [--security DIR --identity ID]\n",
+                 argv[0]);
+    return 64;
+  }
+  const std::string mode = argv[1];
+  const int domain = std::atoi(argv[2]);
+  const double seconds = std::atof(argv[3]);
+  int next = 4;
+  std::string run_id;
+  if (mode == "inject") {
+    if (argc < 5) return 64;
+    run_id = argv[next++];
+  }
+  std::string security_dir, identity;
+  for (; next + 1 < argc; next += 2) {
+    if (std::strcmp(argv[next], "--security") == 0) security_dir = argv[next + 1];
+    if (std::strcmp(argv[next], "--identity") == 0) identity = argv[next + 1];
+  }
+
+  fdds::DomainParticipantQos qos = fdds::PARTICIPANT_QOS_DEFAULT;
+  qos.name("kneecosim-rogue");
+  // As chatty as a kneecosim process (dds/bus.cpp): with Fast DDS's 3 s default, a run that
+  // starts after our initial announcements could end before its processes hear of us.
+  qos.wire_protocol().builtin.discovery_config.leaseDuration = eprosima::fastrtps::Duration_t(1.2);
+  qos.wire_protocol().builtin.discovery_config.leaseDuration_announcementperiod =
+      eprosima::fastrtps::Duration_t(0.25);
+  if (!security_dir.empty()) {
+    for (const auto& [name, value] :
+         kneecosim::security::SecurityProperties(security_dir, identity)) {
+      qos.properties().properties().emplace_back(name, value);
+    }
+  }
+  auto* factory = fdds::DomainParticipantFactory::get_instance();
+  fdds::DomainParticipant* participant = factory->create_participant(domain, qos);
+  if (participant == nullptr) {
+    std::printf("participant refused\n");
+    return 3;
+  }
+  fdds::TypeSupport type(new CrankStateMsgPubSubType());
+  type.register_type(participant);
+  fdds::Topic* topic = participant->create_topic("kneecosim/crank/state", type.get_type_name(),
+                                                 fdds::TOPIC_QOS_DEFAULT);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  CountingReader reader_listener;
+  CountingWriter writer_listener;
+  if (mode == "read") {
+    fdds::Subscriber* subscriber = participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+    fdds::DataReaderQos reader_qos = fdds::DATAREADER_QOS_DEFAULT;
+    reader_qos.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
+    reader_qos.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
+    subscriber->create_datareader(topic, reader_qos, &reader_listener);
+    while (std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+  } else {
+    fdds::Publisher* publisher = participant->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+    fdds::DataWriterQos writer_qos = fdds::DATAWRITER_QOS_DEFAULT;
+    writer_qos.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
+    writer_qos.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
+    writer_qos.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
+    writer_qos.history().depth = 64;
+    // The legs' readers ask for a 1 s liveliness lease; a writer must offer at least that.
+    writer_qos.liveliness().kind = fdds::AUTOMATIC_LIVELINESS_QOS;
+    writer_qos.liveliness().lease_duration = eprosima::fastrtps::Duration_t(1, 0);
+    writer_qos.liveliness().announcement_period = eprosima::fastrtps::Duration_t(0, 200000000);
+    fdds::DataWriter* writer = publisher->create_datawriter(topic, writer_qos, &writer_listener);
+    // A forged crank: every step from 0 on, the right run id, a wild reference angle. Published
+    // ahead of the real crank, it would change the legs' inputs if anyone accepted it.
+    long step = 0;
+    while (std::chrono::steady_clock::now() < deadline) {
+      for (int i = 0; i < 50; ++i, ++step) {
+        CrankStateMsg message;
+        std::memset(message.run_id().data(), 0, message.run_id().size());
+        std::memcpy(message.run_id().data(), run_id.data(),
+                    std::min(run_id.size(), message.run_id().size() - 1));
+        message.step(step % 20000);
+        message.theta_rad(1000.0);
+        message.omega_rad_s(1000.0);
+        message.q_ref_rad({5.0, -5.0});
+        message.q_ref_rate_rad_s({50.0, -50.0});
+        if (writer->write(&message)) ++samples;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  }
+  std::printf("matched=%d samples=%ld\n", matched.load(), samples.load());
+  std::fflush(stdout);
+  participant->delete_contained_entities();
+  factory->delete_participant(participant);
+  return 0;
+}

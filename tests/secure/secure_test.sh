@@ -1,0 +1,242 @@
+#!/bin/bash
+# DDS Security with the real executables on this host (label `secure`).
+#   secure_test.sh BIN_DIR ROGUE SCENARIO_DIR DOMAIN CASE
+# BIN_DIR holds kneecosim and the kneecosim-* executables; ROGUE is kneecosim_rogue_participant
+# (tests/secure/rogue_participant.cpp); DOMAIN is this test's own DDS domain id. Cases:
+#   same_bytes                    a secured run writes the same trajectory.csv as inproc and as an
+#                                 unsecured DDS run
+#   no_certificate_cannot_join    an unsecured crank never joins a secured run: the orchestrator
+#                                 exits 1 naming crank as missing
+#   no_certificate_cannot_read    an unsecured reader of kneecosim/crank/state matches no writer
+#                                 and receives nothing during a secured run (it does receive
+#                                 samples of an unsecured run: the reader itself works)
+#   no_certificate_cannot_inject  an unsecured writer publishing forged crank states with the
+#                                 run's id reaches no reader of a secured run and the trajectory
+#                                 stays byte-identical (it does match the readers of an unsecured
+#                                 run)
+#   other_ca_refused              a crank whose certificate comes from another CA (another
+#                                 `security init`) never joins; a reader with such a certificate
+#                                 receives nothing
+#   wrong_role_refused            a crank started with the left_leg certificate: its writer on
+#                                 kneecosim/crank/state is refused, it exits 1 saying so, and the
+#                                 run does not start
+#   discovery_server              --security with --discovery-server is refused (exit 2, nothing
+#                                 written): Fast DDS 2.9's Discovery Server aborts with security
+#   discovery_server_auto         no security: `kneecosim run --discovery-server auto` gives the
+#                                 same bytes as inproc
+# Every child is killed by the EXIT trap; every wait is bounded.
+set -uo pipefail
+
+if [[ $# -lt 5 ]]; then
+  echo "usage: $0 BIN_DIR ROGUE SCENARIO_DIR DOMAIN CASE" >&2
+  exit 64
+fi
+bin=$(realpath "$1")
+rogue=$(realpath "$2")
+scenarios=$(realpath "$3")
+domain=$4
+case_name=$5
+work=$(mktemp -d)
+pids=()
+cleanup() {
+  for pid in "${pids[@]}"; do kill -9 "$pid" 2>/dev/null; done
+  wait 2>/dev/null
+  rm -rf "$work"
+}
+trap cleanup EXIT
+trap 'exit 130' INT TERM # runs the EXIT trap
+
+fail() {
+  echo "FAIL (secure $case_name): $*" >&2
+  for log in "$work"/*.log; do
+    [[ -f $log ]] && { echo "--- $(basename "$log")" >&2; tail -n 15 "$log" >&2; }
+  done
+  exit 1
+}
+
+# Waits up to $2 s for pid $1; returns its exit status (124 on timeout).
+wait_for() {
+  local pid=$1 seconds=$2
+  local deadline=$((SECONDS + seconds))
+  while kill -0 "$pid" 2>/dev/null; do
+    ((SECONDS >= deadline)) && return 124
+    sleep 0.1
+  done
+  wait "$pid"
+}
+
+short=(--set cosim.t_end=2)
+keys="$work/keys"
+"$bin/kneecosim" security init "$keys" >"$work/init.log" 2>&1 || fail "security init failed"
+
+inproc() {
+  "$bin/kneecosim" run "$scenarios/paper.toml" --transport inproc --no-plots --out "$work/inproc" \
+    "${short[@]}" >"$work/inproc.log" 2>&1 || fail "inproc run failed"
+}
+
+# A 4-process run with `kneecosim run`: $1 output name, the rest extra options.
+run_dds() {
+  local name=$1
+  shift
+  "$bin/kneecosim" run "$scenarios/paper.toml" --domain "$domain" --no-plots --out "$work/$name" \
+    "${short[@]}" "$@" >"$work/$name.log" 2>&1
+}
+
+# Starts the orchestrator, left leg and right leg secured (run id $1, join timeout $2 s) in the
+# background; sets orchestrator_pid.
+start_secured_without_crank() {
+  local run_id=$1 join=$2
+  "$bin/kneecosim-orchestrator" "$scenarios/paper.toml" "${short[@]}" --out "$work/run" --no-plots \
+    --domain "$domain" --run-id "$run_id" --join-timeout "$join" --security "$keys" \
+    >"$work/orchestrator.log" 2>&1 &
+  orchestrator_pid=$!
+  pids+=($!)
+  for role in left-leg right-leg; do
+    "$bin/kneecosim-$role" --domain "$domain" --run-id "$run_id" --join-timeout "$join" \
+      --security "$keys" >"$work/$role.log" 2>&1 &
+    pids+=($!)
+  done
+}
+
+# The orchestrator (pid $1) must exit 1 within $2 s naming crank as missing.
+expect_crank_missing() {
+  wait_for "$1" "$2"
+  local status=$?
+  [[ $status -eq 1 ]] || fail "the orchestrator exited with status $status, not 1"
+  grep -q "crank" "$work/orchestrator.log" || fail "the orchestrator did not name crank"
+  [[ ! -s $work/run/trajectory.csv ]] || fail "a trajectory was written"
+}
+
+case $case_name in
+  same_bytes)
+    inproc
+    start=$(date +%s.%N)
+    run_dds plain || fail "unsecured DDS run failed"
+    mid=$(date +%s.%N)
+    run_dds secured --security "$keys" || fail "secured DDS run failed"
+    cmp "$work/inproc/trajectory.csv" "$work/secured/trajectory.csv" ||
+      fail "secured trajectory.csv differs from inproc"
+    cmp "$work/plain/trajectory.csv" "$work/secured/trajectory.csv" ||
+      fail "secured trajectory.csv differs from the unsecured DDS run"
+    grep -q '"dds_security": true' "$work/secured/run.json" || fail "run.json does not say secured"
+    for name in plain secured; do
+      echo "$name: $(grep -o '"steps_per_second": [0-9.]*' "$work/$name/run.json")"
+    done
+    ;;
+
+  no_certificate_cannot_join)
+    start_secured_without_crank "secure-$$" 4
+    "$bin/kneecosim-crank" --domain "$domain" --run-id "secure-$$" --join-timeout 6 \
+      >"$work/crank.log" 2>&1 &
+    crank=$!
+    pids+=($!)
+    expect_crank_missing "$orchestrator_pid" 15
+    wait_for "$crank" 15
+    status=$?
+    [[ $status -ne 0 ]] || fail "the unsecured crank exited 0"
+    grep -q "no orchestrator acknowledged" "$work/crank.log" ||
+      fail "the unsecured crank did not say that nobody answered it"
+    ;;
+
+  no_certificate_cannot_read)
+    # Control: the same reader receives the samples of an unsecured run.
+    "$rogue" read "$domain" 6 >"$work/rogue-plain.log" 2>&1 &
+    reader=$!
+    pids+=($!)
+    sleep 0.5 # the reader subscribes first (not a synchronisation: the run is bounded anyway)
+    run_dds plain || fail "unsecured DDS run failed"
+    wait_for "$reader" 15 || fail "the control reader failed"
+    grep -Eq "matched=[1-9][0-9]* samples=[1-9]" "$work/rogue-plain.log" ||
+      fail "control: the reader received nothing of an unsecured run: $(cat "$work/rogue-plain.log")"
+    "$rogue" read "$domain" 6 >"$work/rogue.log" 2>&1 &
+    reader=$!
+    pids+=($!)
+    run_dds secured --security "$keys" || fail "secured DDS run failed"
+    wait_for "$reader" 15 || fail "the reader failed"
+    grep -q "matched=0 samples=0" "$work/rogue.log" ||
+      fail "an unsecured reader got samples of a secured run: $(cat "$work/rogue.log")"
+    echo "control $(cat "$work/rogue-plain.log"); secured $(cat "$work/rogue.log")"
+    ;;
+
+  no_certificate_cannot_inject)
+    inproc
+    run_id="inject-$$"
+    # Control: an unsecured run's crank-state readers (left and right leg) match the forger.
+    "$rogue" inject "$domain" 4 "$run_id-plain" >"$work/rogue-plain.log" 2>&1 &
+    forger=$!
+    pids+=($!)
+    run_dds plain --run-id "$run_id-plain"
+    wait_for "$forger" 10 || fail "the control forger failed"
+    grep -Eq "matched=[1-9]" "$work/rogue-plain.log" ||
+      fail "control: the forger matched no reader of an unsecured run: $(cat "$work/rogue-plain.log")"
+    "$rogue" inject "$domain" 6 "$run_id" >"$work/rogue.log" 2>&1 &
+    forger=$!
+    pids+=($!)
+    run_dds secured --security "$keys" --run-id "$run_id" || fail "secured run failed"
+    wait_for "$forger" 10 || fail "the forger failed"
+    grep -q "matched=0" "$work/rogue.log" ||
+      fail "a forger without a certificate matched readers of a secured run: $(cat "$work/rogue.log")"
+    cmp "$work/inproc/trajectory.csv" "$work/secured/trajectory.csv" ||
+      fail "the trajectory changed under injection"
+    echo "control $(cat "$work/rogue-plain.log"); secured $(cat "$work/rogue.log")"
+    ;;
+
+  other_ca_refused)
+    "$bin/kneecosim" security init "$work/other" >"$work/init-other.log" 2>&1 ||
+      fail "second security init failed"
+    start_secured_without_crank "secure-$$" 4
+    "$bin/kneecosim-crank" --domain "$domain" --run-id "secure-$$" --join-timeout 6 \
+      --security "$work/other" >"$work/crank.log" 2>&1 &
+    crank=$!
+    pids+=($!)
+    "$rogue" read "$domain" 4 --security "$work/other" --identity observer >"$work/rogue.log" 2>&1 &
+    reader=$!
+    pids+=($!)
+    expect_crank_missing "$orchestrator_pid" 15
+    wait_for "$crank" 15
+    [[ $? -ne 0 ]] || fail "the other CA's crank exited 0"
+    wait_for "$reader" 10
+    grep -q "samples=0" "$work/rogue.log" ||
+      fail "a reader with another CA's certificate got samples: $(cat "$work/rogue.log")"
+    ;;
+
+  wrong_role_refused)
+    start_secured_without_crank "secure-$$" 5
+    "$bin/kneecosim-crank" --domain "$domain" --run-id "secure-$$" --join-timeout 6 \
+      --security "$keys" --security-identity left_leg >"$work/crank.log" 2>&1 &
+    crank=$!
+    pids+=($!)
+    wait_for "$crank" 15
+    status=$?
+    [[ $status -eq 1 ]] || fail "the crank with the left_leg certificate exited with status $status"
+    grep -q "cannot create a writer on kneecosim/crank/state.*DDS Security" "$work/crank.log" ||
+      fail "the crank did not say its writer on kneecosim/crank/state was refused"
+    expect_crank_missing "$orchestrator_pid" 15
+    ;;
+
+  discovery_server)
+    # Fast DDS 2.9's Discovery Server aborts with secured participants: refused up front.
+    run_dds secured-ds --security "$keys" --discovery-server auto
+    status=$?
+    [[ $status -eq 2 ]] || fail "--security with --discovery-server gave status $status, not 2"
+    grep -q "does not work with DDS Security" "$work/secured-ds.log" ||
+      fail "the refusal does not say why"
+    [[ ! -e $work/secured-ds ]] || fail "an output folder was written"
+    ;;
+
+  discovery_server_auto)
+    # `kneecosim run --discovery-server auto`: a server in the launcher, every process a client.
+    inproc
+    run_dds ds --discovery-server auto || fail "run with --discovery-server auto failed"
+    cmp "$work/inproc/trajectory.csv" "$work/ds/trajectory.csv" ||
+      fail "trajectory.csv differs from inproc"
+    grep -q '"dds_discovery": "server 127.0.0.1:' "$work/ds/run.json" ||
+      fail "run.json does not record the discovery server"
+    ;;
+
+  *)
+    echo "unknown case '$case_name'" >&2
+    exit 64
+    ;;
+esac
+echo "PASS (secure $case_name)"

@@ -54,7 +54,8 @@ int Run(const RunOptions& options) {
   dds_options.join_timeout_s = options.join_timeout_s;
   if (!options.run_id.empty()) ValidateRunId(options.run_id);
   dds_options.run_id = options.run_id.empty() ? MakeRunId() : options.run_id;
-  // Multi-host options (docs/multihost.md): the four processes need every certificate here.
+  // Multi-host options (README.md, "Running on several machines"): the four processes need every
+  // certificate here.
   dds_options.security_dir = options.security_dir;
   const bool auto_discovery_server = options.discovery_server == "auto";
   dds_options.discovery_server =

@@ -24,7 +24,7 @@ target_link_libraries(kneecosim_dds
 target_compile_definitions(kneecosim_dds PRIVATE KNEECOSIM_BUILD_ID="${KNEECOSIM_BUILD_ID}")
 
 # Watching a run from the outside: `kneecosim topics | echo | hz | record` (dds/inspect.h,
-# docs/watching.md), and their command-line face (app/inspect_commands.h).
+# README.md, "Watching a run"), and their command-line face (app/inspect_commands.h).
 add_library(kneecosim_inspect inspect.cpp)
 target_link_libraries(kneecosim_inspect
   PUBLIC kneecosim_runtime

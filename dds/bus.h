@@ -1,7 +1,7 @@
 #pragma once
 /// @file
 /// Internal to dds/: RAII wrappers around the Fast DDS entities kneecosim uses, the QoS of every
-/// topic (docs/dds.md has the table), and the conversion between wire types and
+/// topic (README.md, "Over DDS" has the table), and the conversion between wire types and
 /// runtime/messages.h. This is the one header outside generated code that includes fastdds/;
 /// nothing outside dds/ includes it.
 
@@ -35,7 +35,7 @@ namespace kneecosim::dds_internal {
 namespace fdds = eprosima::fastdds::dds;
 using ReturnCode_t = eprosima::fastrtps::types::ReturnCode_t;
 
-/// Topic names (docs/dds.md).
+/// Topic names (README.md, "Over DDS").
 inline constexpr const char* kAnnounceTopic = "kneecosim/announce";
 inline constexpr const char* kAnnounceAckTopic = "kneecosim/announce_ack";
 inline constexpr const char* kConfigTopic = "kneecosim/config";
@@ -63,9 +63,9 @@ inline constexpr std::size_t kMaxRecordBatch = 256;
 inline constexpr std::chrono::milliseconds kLivelinessLease{1000};
 inline constexpr std::chrono::milliseconds kLivelinessAnnouncement{200};
 /// A process whose DDS participant is silent for this long is lost (its endpoints unmatched).
-/// 750 ms: a kill -9 is noticed within about 0.8 s (docs/faults.md has the measured times);
-/// announced every 150 ms, five chances per lease even on a loaded machine (any message from
-/// the process renews the lease too, and a running participant sends one every step).
+/// 750 ms: a kill -9 is noticed within about 0.8 s (README.md, "What happens when..." has the
+/// measured times); announced every 150 ms, five chances per lease even on a loaded machine (any
+/// message from the process renews the lease too, and a running participant sends one every step).
 inline constexpr std::chrono::milliseconds kParticipantLease{750};
 inline constexpr std::chrono::milliseconds kParticipantAnnouncement{150};
 

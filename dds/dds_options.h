@@ -40,8 +40,9 @@ struct DdsOptions {
   /// The certificate this process uses with security_dir: the role name for participants,
   /// "orchestrator" for the orchestrator, "observer" for passive tools.
   std::string identity;
-  /// Fast DDS Discovery Server "HOST:PORT" (docs/multihost.md); empty: multicast discovery
-  /// (SIMPLE). With it, this process is a discovery CLIENT of that server (server id 0).
+  /// Fast DDS Discovery Server "HOST:PORT" (README.md, "Running on several machines"); empty:
+  /// multicast discovery (SIMPLE). With it, this process is a discovery CLIENT of that server
+  /// (server id 0).
   std::string discovery_server;
   /// With discovery_server: SUPER_CLIENT (sees every participant, for tools) instead of CLIENT.
   bool discovery_super_client = false;

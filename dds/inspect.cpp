@@ -1,5 +1,5 @@
 // `kneecosim topics | echo | hz | record`: a passive DDS participant that watches a run
-// (dds/inspect.h, docs/watching.md).
+// (dds/inspect.h, README.md, "Watching a run").
 
 #include "dds/inspect.h"
 
@@ -349,7 +349,7 @@ constexpr TopicSpec Spec(const char* name, EndpointQos qos, bool per_step) {
   return {name, qos, per_step, &TypeNameOf<PubSubType>, &MakeReader<PubSubType>};
 }
 
-/// The one topic -> type table (docs/dds.md).
+/// The one topic -> type table (README.md, "Over DDS").
 const std::array<TopicSpec, 13> kTopicTable = {{
     Spec<RunConfigMsgPubSubType>(kConfigTopic, kConfigQos, false),
     Spec<AnnounceMsgPubSubType>(kAnnounceTopic, kHandshakeQos, false),

@@ -31,8 +31,8 @@ struct SharedMemoryCleanupAtExit {
 };
 
 // ---- Test hooks: environment variables read here only, never set by kneecosim itself
-// (docs/faults.md). They let the fault-injection suite (tests/faults) drive the real executables
-// into faults that a correct build never produces.
+// (README.md, "What happens when..."). They let the fault-injection suite (tests/faults) drive the
+// real executables into faults that a correct build never produces.
 
 /// KNEECOSIM_FAULT_INJECT=ROLE:STEP:nan|inf: after step STEP, the participant of ROLE replaces
 /// the first value of its new state (q, or the crank's theta) by NaN or +Inf and checks it like
@@ -165,7 +165,7 @@ int ParticipantMain(Role role, int argc, char** argv, const ParticipantFactory& 
     SignalWatcher watcher;  // before the DDS threads exist
     DdsParticipantNode node(role, options);
     // Test hook: KNEECOSIM_TEST_PROTOCOL_VERSION and KNEECOSIM_TEST_BUILD_ID make this process
-    // announce another identity (docs/faults.md).
+    // announce another identity (README.md, "What happens when...").
     const char* test_protocol = std::getenv("KNEECOSIM_TEST_PROTOCOL_VERSION");
     const char* test_build = std::getenv("KNEECOSIM_TEST_BUILD_ID");
     if (test_protocol != nullptr || test_build != nullptr) {

@@ -1,7 +1,8 @@
 #pragma once
 /// @file
 /// One participant (left leg, right leg or crank) in its own process over DDS. The protocol
-/// (docs/dds.md): announce (resent until acknowledged) -> receive the durable run configuration
+/// (README.md, "Over DDS"): announce (resent until acknowledged) -> receive the durable run
+/// configuration
 /// -> match every reader and writer -> ready (resent until the first grant) -> RunParticipant
 /// with a DDS endpoint (data-driven: a step is taken as soon as its inputs are in and the grant
 /// covers it) -> done. Any failure publishes an abort naming the reason.

@@ -101,10 +101,12 @@ int Run(Options& options, SignalWatcher& watcher) {
     throw;
   }
   for (const JoinedParticipant& p : joined) {
-    fmt::print("kneecosim-orchestrator: {} joined from {} pid {} ({})\n", RoleName(p.role), p.host,
-               p.pid, fmt::join(orchestrator.Addresses(p), ", "));
+    const std::vector<std::string> addresses = orchestrator.Addresses(p);
+    fmt::print("kneecosim-orchestrator: {} joined from {} pid {}{}\n", RoleName(p.role), p.host,
+               p.pid, addresses.empty() ? "" : fmt::format(" ({})", fmt::join(addresses, ", ")));
   }
-  // Discovery, handshake and matching of every endpoint (docs/multihost.md quotes these).
+  // Discovery, handshake and matching of every endpoint (README.md, "Running on several machines"
+  // quotes these).
   fmt::print(
       "kneecosim-orchestrator: all joined and matched {:.3f} s after the orchestrator's "
       "participant was created\n",

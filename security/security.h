@@ -55,8 +55,8 @@ struct TopicAccess {
   IdentitySet subscribers;
 };
 
-/// The access policy. Topic names as in dds/bus.h (docs/dds.md); a topic missing here cannot be
-/// used at all once security is on.
+/// The access policy. Topic names as in dds/bus.h (README.md, "Over DDS"); a topic missing here
+/// cannot be used at all once security is on.
 inline constexpr std::array<TopicAccess, 14> kTopicAccess{{
     {"kneecosim/announce", kParticipants, kOrchestrator},
     {"kneecosim/announce_ack", kOrchestrator, kParticipants},

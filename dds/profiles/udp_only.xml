@@ -2,7 +2,7 @@
 <!--
   Fast DDS 2.x XML profile: UDPv4 only, no shared memory, no data-sharing, so that every RTPS
   message of a participant goes over UDP, where Wireshark/tshark's RTPS dissector sees it
-  (docs/watching.md). Load it with
+  (README.md, "Watching a run"). Load it with
       FASTRTPS_DEFAULT_PROFILES_FILE=dds/profiles/udp_only.xml <fast dds application>
   It applies to entities created from the default QoS of the factory (XML default profiles).
   kneecosim's own executables build their QoS in code: for them `--dds-transport udp` is the

@@ -1,6 +1,6 @@
 #!/bin/bash
 # Fault-injection tests (ctest label `faults`): the real executables, killed, interrupted,
-# duplicated, mismatched, fed NaN, run side by side. docs/faults.md lists the cases and the
+# duplicated, mismatched, fed NaN, run side by side. README.md, "What happens when..." lists the cases and the
 # measured times.
 #   faults_test.sh BIN_DIR SCENARIO_DIR DOMAIN CASE [ARGS...]
 # Cases:
@@ -19,7 +19,7 @@
 #   shm N                 N crash runs in a row (private /dev/shm): no more Fast DDS files after N
 #                         than after one
 #   no_overwrite          an existing --out folder is refused (exit 2) and left untouched
-# Prints "measured: ..." lines (seconds) for docs/faults.md. Every child is killed by the EXIT
+# Prints "measured: ..." lines (seconds) for README.md, "What happens when...". Every child is killed by the EXIT
 # trap; every wait is bounded (the short sleeps below are polling slices of bounded waits).
 set -uo pipefail
 
@@ -319,6 +319,15 @@ case $case_name in
         "$scenarios" "$domain" shm "$count"
     fi
     files() { find /dev/shm -maxdepth 1 \( -name 'fastrtps_*' -o -name 'fast_datasharing_*' -o -name 'sem.fastrtps_*' \) | wc -l; }
+    # Counted after one short normal run that follows the crashes: its processes clean at
+    # start-up and shutdown what the killed ones left. (Counting right after a crash would count
+    # the last crash's files, younger than the 1 s the cleanup leaves alone: 1 or 2 runs' worth.)
+    count_after_clean_run() {
+      "$bin/kneecosim" run "$scenarios/paper.toml" --set cosim.t_end=0.2 --no-plots \
+        --out "$work/clean-$1" --domain "$domain" > "$work/clean-$1.out" 2>&1 ||
+        fail "the normal run after $1 crash runs failed"
+      files
+    }
     after_one=0
     for ((i = 1; i <= count; i++)); do
       rm -rf "$work/run"
@@ -327,9 +336,9 @@ case $case_name in
       wait_for_rows "$work/run/trajectory.csv.partial" 2 20
       for pid in "${children[@]}"; do kill -9 "$pid"; done
       wait_for "$launcher" 10
-      ((i == 1)) && after_one=$(files)
+      ((i == 1)) && after_one=$(count_after_clean_run 1)
     done
-    after_all=$(files)
+    after_all=$(count_after_clean_run "$count")
     echo "measured: shm files after 1 crash run $after_one, after $count $after_all"
     ((after_all <= after_one)) || { ls -la /dev/shm >&2; fail "$after_all files after $count runs, $after_one after one"; }
     echo "ok: $after_all Fast DDS files in /dev/shm after $count crash runs ($after_one after one)"

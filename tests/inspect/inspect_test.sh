@@ -114,7 +114,7 @@ case $case_name in
       grep -Eq "^  $role +[^ ]+ +([0-9]+|-)  $run_id\$" "$work/topics.out" ||
         fail "no participant line 'role host pid run id' for $role"
     done
-    # Writers and readers as docs/dds.md has them (the probe echo has left by now).
+    # Writers and readers as README.md, "Over DDS" has them (the probe echo has left by now).
     for expected in \
       "kneecosim/config +kneecosim::RunConfigMsg +1 +3 .*w:TRANSIENT_LOCAL" \
       "kneecosim/grant +kneecosim::StepGrantMsg +1 +3 " \

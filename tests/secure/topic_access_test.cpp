@@ -1,6 +1,6 @@
 // Every topic the DDS layer uses (dds/bus.h) is in the access table of security/security.h, with
-// the writers and readers the protocol needs (docs/dds.md): a topic missing there cannot be used
-// at all once --security is on.
+// the writers and readers the protocol needs (README.md, "Over DDS"): a topic missing there cannot
+// be used at all once --security is on.
 
 #include <gtest/gtest.h>
 

@@ -305,97 +305,92 @@ Role FromWire(RoleId role) {
                   static_cast<int>(role)));
 }
 
+namespace {
+
+// The per-step state messages and the record entries have the same fields under the same
+// names: one copy of each field list serves both.
+template <class Wire>
+void SetLegFields(Wire& wire, const LegState& state) {
+  wire.step(state.step);
+  wire.q_rad(state.q_rad);
+  wire.qdot_rad_s(state.qdot_rad_s);
+  wire.drive_torque(state.drive_torque);
+  wire.kink_torque(state.kink_torque);
+  wire.kink_torque_rate(state.kink_torque_rate);
+}
+
+template <class Wire>
+LegState GetLegFields(const Wire& wire, Role role) {
+  LegState state;
+  state.role = role;
+  state.step = wire.step();
+  state.q_rad = wire.q_rad();
+  state.qdot_rad_s = wire.qdot_rad_s();
+  state.drive_torque = wire.drive_torque();
+  state.kink_torque = wire.kink_torque();
+  state.kink_torque_rate = wire.kink_torque_rate();
+  return state;
+}
+
+template <class Wire>
+void SetCrankFields(Wire& wire, const CrankState& state) {
+  wire.step(state.step);
+  wire.theta_rad(state.theta_rad);
+  wire.omega_rad_s(state.omega_rad_s);
+  wire.q_ref_rad({state.q_ref_rad[0], state.q_ref_rad[1]});
+  wire.q_ref_rate_rad_s({state.q_ref_rate_rad_s[0], state.q_ref_rate_rad_s[1]});
+}
+
+template <class Wire>
+CrankState GetCrankFields(const Wire& wire) {
+  CrankState state;
+  state.step = wire.step();
+  state.theta_rad = wire.theta_rad();
+  state.omega_rad_s = wire.omega_rad_s();
+  state.q_ref_rad = {wire.q_ref_rad()[0], wire.q_ref_rad()[1]};
+  state.q_ref_rate_rad_s = {wire.q_ref_rate_rad_s()[0], wire.q_ref_rate_rad_s()[1]};
+  return state;
+}
+
+}  // namespace
+
 LegStateMsg ToWire(const LegState& state, const std::string& run_id) {
   LegStateMsg message;
   SetRunId(message.run_id(), run_id);
-  message.step(state.step);
   message.role(ToWire(state.role));
-  message.q_rad(state.q_rad);
-  message.qdot_rad_s(state.qdot_rad_s);
-  message.drive_torque(state.drive_torque);
-  message.kink_torque(state.kink_torque);
-  message.kink_torque_rate(state.kink_torque_rate);
+  SetLegFields(message, state);
   return message;
 }
 
 LegState FromWire(const LegStateMsg& message) {
-  LegState state;
-  state.role = FromWire(message.role());
-  state.step = message.step();
-  state.q_rad = message.q_rad();
-  state.qdot_rad_s = message.qdot_rad_s();
-  state.drive_torque = message.drive_torque();
-  state.kink_torque = message.kink_torque();
-  state.kink_torque_rate = message.kink_torque_rate();
-  return state;
+  return GetLegFields(message, FromWire(message.role()));
 }
 
 CrankStateMsg ToWire(const CrankState& state, const std::string& run_id) {
   CrankStateMsg message;
   SetRunId(message.run_id(), run_id);
-  message.step(state.step);
-  message.theta_rad(state.theta_rad);
-  message.omega_rad_s(state.omega_rad_s);
-  message.q_ref_rad({state.q_ref_rad[0], state.q_ref_rad[1]});
-  message.q_ref_rate_rad_s({state.q_ref_rate_rad_s[0], state.q_ref_rate_rad_s[1]});
+  SetCrankFields(message, state);
   return message;
 }
 
-CrankState FromWire(const CrankStateMsg& message) {
-  CrankState state;
-  state.step = message.step();
-  state.theta_rad = message.theta_rad();
-  state.omega_rad_s = message.omega_rad_s();
-  state.q_ref_rad = {message.q_ref_rad()[0], message.q_ref_rad()[1]};
-  state.q_ref_rate_rad_s = {message.q_ref_rate_rad_s()[0], message.q_ref_rate_rad_s()[1]};
-  return state;
-}
-
-}  // namespace kneecosim::dds_internal
-
-namespace kneecosim::dds_internal {
+CrankState FromWire(const CrankStateMsg& message) { return GetCrankFields(message); }
 
 LegRecordEntry ToRecordEntry(const LegState& state) {
   LegRecordEntry entry;
-  entry.step(state.step);
-  entry.q_rad(state.q_rad);
-  entry.qdot_rad_s(state.qdot_rad_s);
-  entry.drive_torque(state.drive_torque);
-  entry.kink_torque(state.kink_torque);
-  entry.kink_torque_rate(state.kink_torque_rate);
+  SetLegFields(entry, state);
   return entry;
 }
 
 LegState FromRecordEntry(const LegRecordEntry& entry, Role role) {
-  LegState state;
-  state.role = role;
-  state.step = entry.step();
-  state.q_rad = entry.q_rad();
-  state.qdot_rad_s = entry.qdot_rad_s();
-  state.drive_torque = entry.drive_torque();
-  state.kink_torque = entry.kink_torque();
-  state.kink_torque_rate = entry.kink_torque_rate();
-  return state;
+  return GetLegFields(entry, role);
 }
 
 CrankRecordEntry ToRecordEntry(const CrankState& state) {
   CrankRecordEntry entry;
-  entry.step(state.step);
-  entry.theta_rad(state.theta_rad);
-  entry.omega_rad_s(state.omega_rad_s);
-  entry.q_ref_rad({state.q_ref_rad[0], state.q_ref_rad[1]});
-  entry.q_ref_rate_rad_s({state.q_ref_rate_rad_s[0], state.q_ref_rate_rad_s[1]});
+  SetCrankFields(entry, state);
   return entry;
 }
 
-CrankState FromRecordEntry(const CrankRecordEntry& entry) {
-  CrankState state;
-  state.step = entry.step();
-  state.theta_rad = entry.theta_rad();
-  state.omega_rad_s = entry.omega_rad_s();
-  state.q_ref_rad = {entry.q_ref_rad()[0], entry.q_ref_rad()[1]};
-  state.q_ref_rate_rad_s = {entry.q_ref_rate_rad_s()[0], entry.q_ref_rate_rad_s()[1]};
-  return state;
-}
+CrankState FromRecordEntry(const CrankRecordEntry& entry) { return GetCrankFields(entry); }
 
 }  // namespace kneecosim::dds_internal

@@ -323,6 +323,13 @@ case $case_name in
     # start-up and shutdown what the killed ones left. (Counting right after a crash would count
     # the last crash's files, younger than the 1 s the cleanup leaves alone: 1 or 2 runs' worth.)
     count_after_clean_run() {
+      # The cleanup leaves files younger than 1 s alone (a live process may be about to lock or
+      # map them): let the killed run's files pass that age first (bounded wait).
+      local deadline=$((SECONDS + 10))
+      while [[ -n $(find /dev/shm -maxdepth 1 -name 'fast*' -newermt '-1.5 seconds' -print -quit) ]]; do
+        ((SECONDS < deadline)) || fail "Fast DDS files in /dev/shm keep changing"
+        sleep 0.1
+      done
       "$bin/kneecosim" run "$scenarios/paper.toml" --set cosim.t_end=0.2 --no-plots \
         --out "$work/clean-$1" --domain "$domain" > "$work/clean-$1.out" 2>&1 ||
         fail "the normal run after $1 crash runs failed"

@@ -168,10 +168,14 @@ Domain::~Domain() {
   fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
 }
 
-fdds::DataWriterQos Domain::WriterQos(const EndpointQos& endpoint) const {
-  fdds::DataWriterQos qos = fdds::DATAWRITER_QOS_DEFAULT;
+namespace {
+
+/// What writers and readers of a topic share (DataWriterQos and DataReaderQos name these
+/// policies alike): RELIABLE, the durability, the history and, where asked, AUTOMATIC
+/// liveliness.
+template <class EntityQos>
+void ApplyEndpointQos(EntityQos& qos, const EndpointQos& endpoint, bool data_sharing) {
   qos.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
-  qos.reliability().max_blocking_time = eprosima::fastrtps::Duration_t(1, 0);
   qos.durability().kind = endpoint.transient_local ? fdds::TRANSIENT_LOCAL_DURABILITY_QOS
                                                    : fdds::VOLATILE_DURABILITY_QOS;
   if (endpoint.keep_last_depth > 0) {
@@ -188,33 +192,27 @@ fdds::DataWriterQos Domain::WriterQos(const EndpointQos& endpoint) const {
   if (endpoint.liveliness) {
     qos.liveliness().kind = fdds::AUTOMATIC_LIVELINESS_QOS;
     qos.liveliness().lease_duration = ToDuration(kLivelinessLease);
+  }
+  if (!data_sharing) qos.data_sharing().off();
+}
+
+}  // namespace
+
+fdds::DataWriterQos Domain::WriterQos(const EndpointQos& endpoint) const {
+  fdds::DataWriterQos qos = fdds::DATAWRITER_QOS_DEFAULT;
+  ApplyEndpointQos(qos, endpoint, transport_ == DdsTransport::kDefault && !secure_);
+  qos.reliability().max_blocking_time = eprosima::fastrtps::Duration_t(1, 0);
+  if (endpoint.liveliness) {
     qos.liveliness().announcement_period = ToDuration(kLivelinessAnnouncement);
   }
   // A lost sample is repaired at the next heartbeat: 3 s by default would stall the lockstep.
   qos.reliable_writer_qos().times.heartbeatPeriod = eprosima::fastrtps::Duration_t(0, 100'000'000);
-  if (transport_ != DdsTransport::kDefault || secure_) qos.data_sharing().off();
   return qos;
 }
 
 fdds::DataReaderQos Domain::ReaderQos(const EndpointQos& endpoint) const {
   fdds::DataReaderQos qos = fdds::DATAREADER_QOS_DEFAULT;
-  qos.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
-  qos.durability().kind = endpoint.transient_local ? fdds::TRANSIENT_LOCAL_DURABILITY_QOS
-                                                   : fdds::VOLATILE_DURABILITY_QOS;
-  if (endpoint.keep_last_depth > 0) {
-    qos.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
-    qos.history().depth = endpoint.keep_last_depth;
-  } else {
-    qos.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
-    qos.resource_limits().max_samples = 8192;
-    qos.resource_limits().max_samples_per_instance = 8192;
-    qos.resource_limits().allocated_samples = 256;
-  }
-  if (endpoint.liveliness) {
-    qos.liveliness().kind = fdds::AUTOMATIC_LIVELINESS_QOS;
-    qos.liveliness().lease_duration = ToDuration(kLivelinessLease);
-  }
-  if (transport_ != DdsTransport::kDefault || secure_) qos.data_sharing().off();
+  ApplyEndpointQos(qos, endpoint, transport_ == DdsTransport::kDefault && !secure_);
   return qos;
 }
 

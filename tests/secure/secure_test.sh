@@ -75,6 +75,10 @@ inproc() {
 }
 
 # A 4-process run with `kneecosim run`: $1 output name, the rest extra options.
+# Secured joins: an authentication handshake that Fast DDS 2.9 loses is resent only after a
+# while (joins measured 0.36-3.3 s, once more than 10 s in CI): give them 30 s.
+secure_join=(--join-timeout 30)
+
 run_dds() {
   local name=$1
   shift
@@ -113,7 +117,7 @@ case $case_name in
     start=$(date +%s.%N)
     run_dds plain || fail "unsecured DDS run failed"
     mid=$(date +%s.%N)
-    run_dds secured --security "$keys" || fail "secured DDS run failed"
+    run_dds secured --security "$keys" "${secure_join[@]}" || fail "secured DDS run failed"
     cmp "$work/inproc/trajectory.csv" "$work/secured/trajectory.csv" ||
       fail "secured trajectory.csv differs from inproc"
     cmp "$work/plain/trajectory.csv" "$work/secured/trajectory.csv" ||
@@ -151,7 +155,7 @@ case $case_name in
     "$rogue" read "$domain" 6 >"$work/rogue.log" 2>&1 &
     reader=$!
     pids+=($!)
-    run_dds secured --security "$keys" || fail "secured DDS run failed"
+    run_dds secured --security "$keys" "${secure_join[@]}" || fail "secured DDS run failed"
     wait_for "$reader" 15 || fail "the reader failed"
     grep -q "matched=0 samples=0" "$work/rogue.log" ||
       fail "an unsecured reader got samples of a secured run: $(cat "$work/rogue.log")"
@@ -172,7 +176,7 @@ case $case_name in
     "$rogue" inject "$domain" 6 "$run_id" >"$work/rogue.log" 2>&1 &
     forger=$!
     pids+=($!)
-    run_dds secured --security "$keys" --run-id "$run_id" || fail "secured run failed"
+    run_dds secured --security "$keys" "${secure_join[@]}" --run-id "$run_id" || fail "secured run failed"
     wait_for "$forger" 10 || fail "the forger failed"
     grep -q "matched=0" "$work/rogue.log" ||
       fail "a forger without a certificate matched readers of a secured run: $(cat "$work/rogue.log")"

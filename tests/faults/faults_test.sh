@@ -22,6 +22,8 @@
 # Prints "measured: ..." lines (seconds) for README.md, "What happens when...". Every child is killed by the EXIT
 # trap; every wait is bounded (the short sleeps below are polling slices of bounded waits).
 set -uo pipefail
+# shellcheck source=../lib/test_lib.sh
+source "$(dirname "${BASH_SOURCE[0]}")/../lib/test_lib.sh"
 
 if [[ $# -lt 4 ]]; then
   echo "usage: $0 BIN_DIR SCENARIO_DIR DOMAIN CASE [ARGS...]" >&2
@@ -56,17 +58,6 @@ fail() {
 now() { date +%s.%N; }
 elapsed() { echo "$(now) - $1" | bc; }
 less_than() { (($(echo "$1 < $2" | bc))); }
-
-# Waits up to $2 seconds for process $1 to exit; returns its status (124 on timeout).
-wait_for() {
-  local pid=$1 seconds=$2
-  local deadline=$((SECONDS + seconds))
-  while kill -0 "$pid" 2>/dev/null; do
-    ((SECONDS >= deadline)) && return 124
-    sleep 0.02
-  done
-  wait "$pid"
-}
 
 # Waits up to $3 s until file $1 matches grep pattern $2.
 wait_for_text() {

@@ -15,6 +15,8 @@
 #   bad_input          unknown topic, bad format, existing --out: exit 2, one-line error
 # Every child is killed by the EXIT trap; every wait is bounded.
 set -uo pipefail
+# shellcheck source=../lib/test_lib.sh
+source "$(dirname "${BASH_SOURCE[0]}")/../lib/test_lib.sh"
 
 if [[ $# -lt 5 ]]; then
   echo "usage: $0 BIN_DIR INSPECT SCENARIO_DIR DOMAIN CASE [ARGS...]" >&2
@@ -28,11 +30,6 @@ case_name=$5
 shift 5
 work=$(mktemp -d)
 pids=()
-cleanup() {
-  for pid in "${pids[@]}"; do kill -9 "$pid" 2>/dev/null; done
-  wait 2>/dev/null
-  rm -rf "$work"
-}
 trap cleanup EXIT
 
 fail() {
@@ -41,17 +38,6 @@ fail() {
     [[ -f $log ]] && { echo "--- $(basename "$log")" >&2; tail -n 20 "$log" >&2; }
   done
   exit 1
-}
-
-# Waits up to $2 seconds for process $1 to exit; returns its status (124 on timeout).
-wait_for() {
-  local pid=$1 seconds=$2
-  local deadline=$((SECONDS + seconds))
-  while kill -0 "$pid" 2>/dev/null; do
-    ((SECONDS >= deadline)) && return 124
-    sleep 0.05
-  done
-  wait "$pid"
 }
 
 # Waits up to $3 seconds for file $1 to contain the text $2.

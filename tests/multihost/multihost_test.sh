@@ -16,6 +16,8 @@
 # with its own address. Needs root and `ip netns`: otherwise prints SKIPPED and exits 77.
 # Every namespace and child is removed by the EXIT trap; every wait is bounded.
 set -uo pipefail
+# shellcheck source=../lib/test_lib.sh
+source "$(dirname "${BASH_SOURCE[0]}")/../lib/test_lib.sh"
 
 readonly kSkip=77
 if [[ $# -lt 4 ]]; then
@@ -102,17 +104,6 @@ on_host() {
   ip netns exec "$prefix-$host" unshare -m --propagation private \
     sh -c 'mount -t tmpfs tmpfs /dev/shm && exec "$@"' sh "$@" >"$work/$log.log" 2>&1 &
   pids+=($!)
-}
-
-# Waits up to $2 s for pid $1; returns its exit status (124 on timeout).
-wait_for() {
-  local pid=$1 seconds=$2
-  local deadline=$((SECONDS + seconds))
-  while kill -0 "$pid" 2>/dev/null; do
-    ((SECONDS >= deadline)) && return 124
-    sleep 0.1
-  done
-  wait "$pid"
 }
 
 # One run on the four hosts: $1 output folder name, then extra options for every process.

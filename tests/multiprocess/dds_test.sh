@@ -16,6 +16,8 @@
 #   bad_input                                  a bad --set: exit 2, nothing spawned or written
 # Every child is killed by the EXIT trap; every wait is bounded.
 set -uo pipefail
+# shellcheck source=../lib/test_lib.sh
+source "$(dirname "${BASH_SOURCE[0]}")/../lib/test_lib.sh"
 
 if [[ $# -lt 4 ]]; then
   echo "usage: $0 BIN_DIR SCENARIO_DIR DOMAIN CASE [ARGS...]" >&2
@@ -28,11 +30,6 @@ case_name=$4
 shift 4
 work=$(mktemp -d)
 pids=()
-cleanup() {
-  for pid in "${pids[@]}"; do kill -9 "$pid" 2>/dev/null; done
-  wait 2>/dev/null
-  rm -rf "$work"
-}
 trap cleanup EXIT
 
 fail() {
@@ -49,17 +46,6 @@ reference() {
   shift
   "$bin/kneecosim" run "$scenarios/$scenario.toml" --transport inproc --no-plots \
     --out "$work/inproc" "$@" >"$work/inproc.log" 2>&1 || fail "inproc run failed"
-}
-
-# Waits up to $2 seconds for process $1 to exit; returns its status (124 on timeout).
-wait_for() {
-  local pid=$1 seconds=$2
-  local deadline=$((SECONDS + seconds))
-  while kill -0 "$pid" 2>/dev/null; do
-    ((SECONDS >= deadline)) && return 124
-    sleep 0.1
-  done
-  wait "$pid"
 }
 
 case $case_name in

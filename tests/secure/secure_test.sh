@@ -26,6 +26,8 @@
 #                                 same bytes as inproc
 # Every child is killed by the EXIT trap; every wait is bounded.
 set -uo pipefail
+# shellcheck source=../lib/test_lib.sh
+source "$(dirname "${BASH_SOURCE[0]}")/../lib/test_lib.sh"
 
 if [[ $# -lt 5 ]]; then
   echo "usage: $0 BIN_DIR ROGUE SCENARIO_DIR DOMAIN CASE" >&2
@@ -38,11 +40,6 @@ domain=$4
 case_name=$5
 work=$(mktemp -d)
 pids=()
-cleanup() {
-  for pid in "${pids[@]}"; do kill -9 "$pid" 2>/dev/null; done
-  wait 2>/dev/null
-  rm -rf "$work"
-}
 trap cleanup EXIT
 trap 'exit 130' INT TERM # runs the EXIT trap
 
@@ -52,17 +49,6 @@ fail() {
     [[ -f $log ]] && { echo "--- $(basename "$log")" >&2; tail -n 15 "$log" >&2; }
   done
   exit 1
-}
-
-# Waits up to $2 s for pid $1; returns its exit status (124 on timeout).
-wait_for() {
-  local pid=$1 seconds=$2
-  local deadline=$((SECONDS + seconds))
-  while kill -0 "$pid" 2>/dev/null; do
-    ((SECONDS >= deadline)) && return 124
-    sleep 0.1
-  done
-  wait "$pid"
 }
 
 short=(--set cosim.t_end=2)

@@ -397,7 +397,18 @@ struct DdsOrchestrator::Impl {
       message.origin("orchestrator");
       message.reason(reason.substr(0, 1000));
       abort_writer.Write(message);
+      // A participant whose announce is still unanswered has no run id yet and so ignores the
+      // abort: refuse it with the reason, or it would wait out its join timeout.
+      std::deque<Announcement> unanswered;
+      {
+        std::lock_guard lock(mutex);
+        unanswered.swap(announces);
+      }
+      for (const Announcement& a : unanswered) {
+        Acknowledge(a, false, fmt::format("run {} was aborted: {}", options.run_id, reason));
+      }
       abort_writer.WaitForAcknowledgments(std::chrono::milliseconds(1000));
+      if (!unanswered.empty()) ack_writer.WaitForAcknowledgments(std::chrono::milliseconds(1000));
     } catch (const std::exception&) {
       // Best effort: participants also notice the orchestrator's liveliness ending.
     }

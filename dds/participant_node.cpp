@@ -149,6 +149,11 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
     }
     if (!acknowledgement) {
       acknowledgement = Acknowledgement{ack_run, m.accepted(), m.reason().to_string()};
+      // From now on this run's abort and samples count, even before the main thread wakes.
+      if (m.accepted()) {
+        run_id = ack_run;
+        watching_orchestrator = true;
+      }
     }
     changed.notify_all();
   }

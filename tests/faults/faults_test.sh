@@ -211,10 +211,15 @@ case $case_name in
     # No right leg: the roster cannot be complete before both cranks have announced, so the
     # duplicate is seen while joining whatever the timing (a duplicate that comes after the
     # run started is refused and the run goes on: the roster was fixed before it came).
-    for name in crank crank left-leg; do
+    for name in crank crank; do
       "$bin/kneecosim-$name" --domain "$domain" >>"$work/$name.log" 2>&1 &
       pids+=($!)
     done
+    # The left leg's timing is not the point: it may join before the second crank (then it is
+    # told the run was aborted), announce while the orchestrator aborts (then it is refused), or
+    # come after the orchestrator left (then it waits for one until its join timeout).
+    "$bin/kneecosim-left-leg" --domain "$domain" --join-timeout 5 >"$work/left-leg.log" 2>&1 &
+    pids+=($!)
     wait_for "$orchestrator" 20
     status=$?
     [[ $status -eq 1 ]] || fail "orchestrator exited with $status, expected 1"
@@ -226,7 +231,12 @@ case $case_name in
       status=$?
       [[ $status -eq 1 ]] || fail "participant $pid exited with $status, expected 1"
     done
+    [[ $(grep -c "two crank participants" "$work/crank.log") -ge 2 ]] ||
+      fail "the cranks were not both told why"
+    grep -Eq "aborted by orchestrator: two crank|refused it: (two crank|run .* was aborted: two crank)|no orchestrator acknowledged it" \
+      "$work/left-leg.log" || fail "the left leg was not told: $(cat "$work/left-leg.log")"
     echo "ok: $(grep -o 'two crank participants.*' "$work/orchestrator.log" | head -1)"
+    echo "left leg: $(tail -1 "$work/left-leg.log")"
     ;;
 
   identity)

@@ -262,6 +262,9 @@ class Reader final : public fdds::DataReaderListener {
     return (ever_matched_.load() && matched_.load() == 0) ||
            (ever_alive_.load() && alive_.load() == 0);
   }
+  /// True if a writer was matched and none is any more: its process left or its participant
+  /// lease expired (a stronger sign than liveliness alone, which a busy process can miss).
+  bool WriterGone() const { return ever_matched_.load() && matched_.load() == 0; }
   const std::string& topic() const { return topic_; }
 
   void on_data_available(fdds::DataReader* reader) override {

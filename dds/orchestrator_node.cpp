@@ -177,18 +177,25 @@ struct DdsOrchestrator::Impl {
   const Reader<LegRecordMsgPubSubType>* LegReader(Role role) const {
     return role == Role::kLeftLeg ? &left_reader : &right_reader;
   }
-  bool StateWriterLost(Role role) const {
-    return role == Role::kCrank ? crank_reader.WriterLost() : LegReader(role)->WriterLost();
+  bool StateWriterLost(Role role, bool gone_only) const {
+    if (role == Role::kCrank) {
+      return gone_only ? crank_reader.WriterGone() : crank_reader.WriterLost();
+    }
+    return gone_only ? LegReader(role)->WriterGone() : LegReader(role)->WriterLost();
   }
 
-  /// A joined participant whose state writer disappeared before it was done (lock held).
+  /// A joined participant whose state writer disappeared before it was done (lock held). A
+  /// participant that is gone is named before one that only missed its liveliness: when one
+  /// process is killed, the others may stall on a loaded machine, but they are still there.
   std::optional<Role> LostParticipant() const {
-    for (const auto& [role, participant] : joined) {
-      // A participant whose last sample is in has nothing more to give: its exit is no loss.
-      const auto latest = latest_step.find(role);
-      const bool finished = done.contains(role) ||
-                            (latest != latest_step.end() && latest->second >= scenario.StepCount());
-      if (!finished && StateWriterLost(role)) return role;
+    for (const bool gone_only : {true, false}) {
+      for (const auto& [role, participant] : joined) {
+        // A participant whose last sample is in has nothing more to give: its exit is no loss.
+        const auto latest = latest_step.find(role);
+        const bool finished = done.contains(role) || (latest != latest_step.end() &&
+                                                      latest->second >= scenario.StepCount());
+        if (!finished && StateWriterLost(role, gone_only)) return role;
+      }
     }
     return std::nullopt;
   }
@@ -316,6 +323,14 @@ struct DdsOrchestrator::Impl {
     StepGrantMsg grant;
     SetRunId(grant.run_id(), options.run_id);
     grant.granted_until_step(until_step);
+    {
+      std::lock_guard lock(mutex);
+      for (const Role role : kAllRoles) {
+        const WriterId& writer = accepted_writers.at(role);
+        std::copy(writer.begin(), writer.end(),
+                  grant.roster().begin() + static_cast<std::size_t>(role) * writer.size());
+      }
+    }
     grant_writer.Write(grant);
     ++grants;
   }

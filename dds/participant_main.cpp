@@ -179,9 +179,13 @@ int ParticipantMain(Role role, int argc, char** argv, const ParticipantFactory& 
       node.RequestStop(fmt::format("{}: interrupted by {}", program_dashed, strsignal(signal)));
     });
     const ParticipantRunSummary summary = node.Run(with_fault);
-    fmt::print("{}: run {} done: {} steps{}\n", program_dashed, summary.run_id, summary.steps,
+    fmt::print("{}: run {} done: {} steps{}{}\n", program_dashed, summary.run_id, summary.steps,
                summary.foreign_samples > 0
                    ? fmt::format(" ({} samples of other runs ignored)", summary.foreign_samples)
+                   : "",
+               summary.unknown_writer_samples > 0
+                   ? fmt::format(" ({} samples from unknown writers ignored)",
+                                 summary.unknown_writer_samples)
                    : "");
     return 0;
   } catch (const ConfigError& error) {

@@ -119,12 +119,16 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
       if (input == Role::kCrank) {
         crank_reader = std::make_unique<Reader<CrankStateMsgPubSubType>>(
             domain, StateTopic(input), kStateQos,
-            [this](const CrankStateMsg& m) { OnState(GetRunId(m.run_id()), FromWire(m)); },
+            [this](const CrankStateMsg& m, const WriterId& writer) {
+              OnState(GetRunId(m.run_id()), FromWire(m), writer);
+            },
             Notifier());
       } else {
         leg_readers[input] = std::make_unique<Reader<LegStateMsgPubSubType>>(
             domain, StateTopic(input), kStateQos,
-            [this](const LegStateMsg& m) { OnState(GetRunId(m.run_id()), FromWire(m)); },
+            [this](const LegStateMsg& m, const WriterId& writer) {
+              OnState(GetRunId(m.run_id()), FromWire(m), writer);
+            },
             Notifier());
       }
     }
@@ -172,6 +176,19 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
       return;
     }
     granted_until_step = std::max(granted_until_step, m.granted_until_step());
+    if (!roster) {
+      roster.emplace();
+      for (const Role r : kAllRoles) {
+        auto& writer = (*roster)[static_cast<std::size_t>(r)];
+        const auto first = m.roster().begin() + static_cast<std::size_t>(r) * writer.size();
+        std::copy(first, first + writer.size(), writer.begin());
+      }
+      // Samples that came before the roster: keep those of the run's own writers.
+      std::vector<std::pair<Sample, WriterId>> unverified;
+      unverified.swap(unverified_samples);
+      for (auto& [sample, writer] : unverified) AcceptLocked(std::move(sample), writer);
+      changed.notify_all();
+    }
     if (granted_until_step >= awaited_grant) changed.notify_all();
   }
 
@@ -185,10 +202,25 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
     changed.notify_all();
   }
 
-  void OnState(const std::string& sample_run_id, Sample sample) {
+  void OnState(const std::string& sample_run_id, Sample sample, const WriterId& writer) {
     std::lock_guard lock(mutex);
     if (run_id.empty() || sample_run_id != run_id) {
       ++foreign_samples;
+      return;
+    }
+    if (!roster) {
+      // Before the first grant the run's writers are not known yet: hold the sample.
+      unverified_samples.emplace_back(std::move(sample), writer);
+      return;
+    }
+    AcceptLocked(std::move(sample), writer);
+  }
+
+  /// A state sample of this run (lock held): into the inbox if its writer is the accepted
+  /// participant of its role, else ignored and counted.
+  void AcceptLocked(Sample sample, const WriterId& writer) {
+    if ((*roster)[static_cast<std::size_t>(RoleOf(sample))] != writer) {
+      ++unknown_writer_samples;
       return;
     }
     const InputKey key{RoleOf(sample), StepOf(sample)};
@@ -467,6 +499,10 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
   std::vector<InputKey> awaited;
   std::int64_t awaited_grant = kNoStep;
   std::int64_t foreign_samples = 0;
+  std::int64_t unknown_writer_samples = 0;
+  /// The accepted participant of each role (from the first grant), indexed by Role.
+  std::optional<std::array<WriterId, 3>> roster;
+  std::vector<std::pair<Sample, WriterId>> unverified_samples;
   // Main thread only.
   std::int64_t last_published_step = -1;
   std::int64_t step_count = 0;
@@ -539,7 +575,7 @@ ParticipantRunSummary DdsParticipantNode::Run(const ParticipantFactory& factory)
     }
     impl.done_writer.WaitForAcknowledgments(kFinalAckTimeout);
     std::lock_guard lock(impl.mutex);
-    return {impl.run_id, config.step_count, impl.foreign_samples};
+    return {impl.run_id, config.step_count, impl.foreign_samples, impl.unknown_writer_samples};
   } catch (const std::exception& error) {
     impl.PublishAbort(error.what());
     throw;

@@ -23,7 +23,8 @@ using ParticipantFactory = std::function<std::unique_ptr<Participant>(const Scen
 struct ParticipantRunSummary {
   std::string run_id;
   std::int64_t steps = 0;
-  std::int64_t foreign_samples = 0;  ///< samples of other runs ignored
+  std::int64_t foreign_samples = 0;         ///< samples of other runs ignored
+  std::int64_t unknown_writer_samples = 0;  ///< state samples of this run from a non-roster writer
 };
 
 /// A participant process's DDS side. Creating it creates the DDS entities (and their threads).

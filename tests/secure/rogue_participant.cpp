@@ -1,11 +1,12 @@
 // kneecosim_rogue_participant: an intruder for tests/secure. A plain Fast DDS participant (no
 // security, or with the certificates of `--security DIR --identity ID`, e.g. from another CA)
-// that tries to read the kneecosim state topics, or to inject forged crank states into a run.
+// that tries to read the kneecosim state topics, or to inject forged crank states (to the legs)
+// and crank records (to the orchestrator) into a run.
 //   kneecosim_rogue_participant read DOMAIN SECONDS [--security DIR --identity ID]
 //   kneecosim_rogue_participant inject DOMAIN SECONDS RUN_ID [--security DIR --identity ID]
 // It prints one line `matched=N samples=M` (read: writers matched, samples received; inject:
-// readers matched, samples written) and exits 0; 3 if its participant cannot be created.
-// Every wait is bounded by SECONDS.
+// readers matched on both topics, samples written) and exits 0; 3 if its participant cannot be
+// created. Every wait is bounded by SECONDS.
 
 #include <atomic>
 #include <chrono>
@@ -30,6 +31,9 @@
 #include "security/security.h"
 
 namespace fdds = eprosima::fastdds::dds;
+using kneecosim::CrankRecordEntry;
+using kneecosim::CrankRecordMsg;
+using kneecosim::CrankRecordMsgPubSubType;
 using kneecosim::CrankStateMsg;
 using kneecosim::CrankStateMsgPubSubType;
 using ReturnCode_t = eprosima::fastrtps::types::ReturnCode_t;
@@ -131,8 +135,15 @@ int main(int argc, char** argv) {
     writer_qos.liveliness().lease_duration = eprosima::fastrtps::Duration_t(1, 0);
     writer_qos.liveliness().announcement_period = eprosima::fastrtps::Duration_t(0, 200000000);
     fdds::DataWriter* writer = publisher->create_datawriter(topic, writer_qos, &writer_listener);
-    // A forged crank: every step from 0 on, the right run id, a wild reference angle. Published
-    // ahead of the real crank, it would change the legs' inputs if anyone accepted it.
+    fdds::TypeSupport record_type(new CrankRecordMsgPubSubType());
+    record_type.register_type(participant);
+    fdds::Topic* record_topic = participant->create_topic(
+        "kneecosim/crank/record", record_type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+    fdds::DataWriter* record_writer =
+        publisher->create_datawriter(record_topic, writer_qos, &writer_listener);
+    // A forged crank: steps 0..1999 over and over (secure_test.sh runs 2000 steps; a cycle takes
+    // 0.2 s, so forged steps land ahead of the real ones), the right run id, a wild reference
+    // angle. It would change the legs' inputs and the recorded crank if anyone accepted it.
     long step = 0;
     while (std::chrono::steady_clock::now() < deadline) {
       for (int i = 0; i < 50; ++i, ++step) {
@@ -140,12 +151,24 @@ int main(int argc, char** argv) {
         std::memset(message.run_id().data(), 0, message.run_id().size());
         std::memcpy(message.run_id().data(), run_id.data(),
                     std::min(run_id.size(), message.run_id().size() - 1));
-        message.step(step % 20000);
+        message.step(step % 2000);
         message.theta_rad(1000.0);
         message.omega_rad_s(1000.0);
         message.q_ref_rad({5.0, -5.0});
         message.q_ref_rate_rad_s({50.0, -50.0});
         if (writer->write(&message)) ++samples;
+        // The same forgery as a record of the crank, which would change trajectory.csv.
+        CrankRecordMsg record;
+        record.run_id() = message.run_id();
+        record.step(message.step());
+        CrankRecordEntry entry;
+        entry.step(message.step());
+        entry.theta_rad(message.theta_rad());
+        entry.omega_rad_s(message.omega_rad_s());
+        entry.q_ref_rad(message.q_ref_rad());
+        entry.q_ref_rate_rad_s(message.q_ref_rate_rad_s());
+        record.entries().push_back(entry);
+        if (record_writer->write(&record)) ++samples;
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }

@@ -52,11 +52,13 @@ fail() {
 }
 
 short=(--set cosim.t_end=2)
+# The scenario of inproc and run_dds.
+scenario="$scenarios/paper.toml"
 keys="$work/keys"
 "$bin/kneecosim" security init "$keys" >"$work/init.log" 2>&1 || fail "security init failed"
 
 inproc() {
-  "$bin/kneecosim" run "$scenarios/paper.toml" --transport inproc --no-plots --out "$work/inproc" \
+  "$bin/kneecosim" run "$scenario" --transport inproc --no-plots --out "$work/inproc" \
     "${short[@]}" >"$work/inproc.log" 2>&1 || fail "inproc run failed"
 }
 
@@ -68,7 +70,7 @@ secure_join=(--join-timeout 30)
 run_dds() {
   local name=$1
   shift
-  "$bin/kneecosim" run "$scenarios/paper.toml" --domain "$domain" --no-plots --out "$work/$name" \
+  "$bin/kneecosim" run "$scenario" --domain "$domain" --no-plots --out "$work/$name" \
     "${short[@]}" "$@" >"$work/$name.log" 2>&1
 }
 
@@ -149,16 +151,28 @@ case $case_name in
     ;;
 
   no_certificate_cannot_inject)
+    # Pedaling: the legs use the crank's states (in the paper scenario they do not), so a forged
+    # crank state that were taken would change the trajectory.
+    scenario="$scenarios/pedaling.toml"
     inproc
     run_id="inject-$$"
     # Control: an unsecured run's crank-state readers (left and right leg) match the forger.
     "$rogue" inject "$domain" 4 "$run_id-plain" >"$work/rogue-plain.log" 2>&1 &
     forger=$!
     pids+=($!)
-    run_dds plain --run-id "$run_id-plain"
+    run_dds plain --run-id "$run_id-plain" || fail "unsecured run failed: $(tail -3 "$work/plain.log")"
     wait_for "$forger" 10 || fail "the control forger failed"
     grep -Eq "matched=[1-9]" "$work/rogue-plain.log" ||
       fail "control: the forger matched no reader of an unsecured run: $(cat "$work/rogue-plain.log")"
+    # Even unsecured, the legs take crank states only from the run's own crank (the roster in
+    # the grant): the forged samples are ignored and counted, the bytes are unchanged.
+    cmp "$work/inproc/trajectory.csv" "$work/plain/trajectory.csv" ||
+      fail "the forged crank states changed an unsecured run"
+    grep -q "samples from unknown writers ignored" "$work/plain.log" ||
+      fail "no participant counted the forged samples: $(grep 'done:' "$work/plain.log")"
+    # ... and the orchestrator takes crank records only from the crank that announced.
+    grep -Eq '"unknown_writer_samples_ignored": [1-9]' "$work/plain/run.json" ||
+      fail "the orchestrator counted no forged record: $(grep unknown_writer "$work/plain/run.json")"
     "$rogue" inject "$domain" 6 "$run_id" >"$work/rogue.log" 2>&1 &
     forger=$!
     pids+=($!)

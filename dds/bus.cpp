@@ -216,6 +216,13 @@ fdds::DataReaderQos Domain::ReaderQos(const EndpointQos& endpoint) const {
   return qos;
 }
 
+ParticipantId Domain::participant_id() const {
+  const auto& prefix = participant_->guid().guidPrefix;
+  ParticipantId id{};
+  std::copy(std::begin(prefix.value), std::end(prefix.value), id.begin());
+  return id;
+}
+
 std::string Domain::RefusalHint() const {
   if (!secure_) return "";
   return fmt::format(

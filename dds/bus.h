@@ -91,6 +91,42 @@ inline constexpr EndpointQos kDoneQos{true, 1, false};
 /// Abort: every one delivered.
 inline constexpr EndpointQos kAbortQos{false, 0, false};
 
+/// The GUID prefix of a DDS entity: the DomainParticipant (one per process) it belongs to. Fast
+/// DDS's instance handle of a publication or subscription is the entity's GUID (prefix, then
+/// entity id).
+using ParticipantId = std::array<std::uint8_t, 12>;
+/// The participant of a sample's writer.
+using WriterId = ParticipantId;
+inline ParticipantId ParticipantOf(const eprosima::fastrtps::rtps::InstanceHandle_t& handle) {
+  ParticipantId id{};
+  for (std::size_t i = 0; i < id.size(); ++i) id[i] = handle.value[i];
+  return id;
+}
+
+/// The participants of the endpoints matched with one of ours, kept from the match callbacks
+/// (Fast DDS 2.9's get_matched_subscriptions is unsupported). A count alone cannot tell the peer
+/// a run waits for from an observer or another run's process on the same domain.
+class MatchedPeers {
+ public:
+  void Update(const eprosima::fastrtps::rtps::InstanceHandle_t& handle, int change) {
+    std::lock_guard lock(mutex_);
+    if (change > 0) {
+      peers_.insert(ParticipantOf(handle));
+    } else if (change < 0) {
+      const auto it = peers_.find(ParticipantOf(handle));
+      if (it != peers_.end()) peers_.erase(it);
+    }
+  }
+  bool Contains(const ParticipantId& participant) const {
+    std::lock_guard lock(mutex_);
+    return peers_.contains(participant);
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  std::multiset<ParticipantId> peers_;
+};
+
 /// One DomainParticipant with one publisher and one subscriber, the transports of
 /// DdsOptions::transport, and the topics created on demand. Deletes everything it created.
 class Domain {
@@ -124,6 +160,8 @@ class Domain {
   fdds::DataWriterQos WriterQos(const EndpointQos& qos) const;
   fdds::DataReaderQos ReaderQos(const EndpointQos& qos) const;
   int domain_id() const { return domain_id_; }
+  /// This process's DDS participant (the GUID prefix of every entity it creates).
+  ParticipantId participant_id() const;
 
   /// The IPv4 unicast addresses a remote kneecosim process announced (its UDPv4 default
   /// locators), found by the host name and pid it puts in its participant user data; empty if
@@ -192,6 +230,8 @@ class Writer final : public fdds::DataWriterListener {
   }
   /// Readers currently matched.
   int matched() const { return matched_.load(); }
+  /// True if a reader of `participant` is matched.
+  bool MatchedWith(const ParticipantId& participant) const { return peers_.Contains(participant); }
   /// True once every matched reader has acknowledged every sample, false on timeout.
   bool WaitForAcknowledgments(std::chrono::milliseconds timeout) {
     const eprosima::fastrtps::Duration_t duration(static_cast<double>(timeout.count()) / 1000.0);
@@ -201,6 +241,7 @@ class Writer final : public fdds::DataWriterListener {
 
   void on_publication_matched(fdds::DataWriter*,
                               const fdds::PublicationMatchedStatus& status) override {
+    peers_.Update(status.last_subscription_handle, status.current_count_change);
     matched_ = status.current_count;
     if (on_change_) on_change_();
   }
@@ -210,16 +251,12 @@ class Writer final : public fdds::DataWriterListener {
   std::string topic_;
   std::function<void()> on_change_;
   std::atomic<int> matched_{0};
+  MatchedPeers peers_;
   fdds::DataWriter* writer_ = nullptr;
 };
 
-/// The GUID prefix of a sample's writer: the DomainParticipant (one per process) that wrote it.
-/// Fast DDS's instance handle of a publication is the writer's GUID (prefix, then entity id).
-using WriterId = std::array<std::uint8_t, 12>;
 inline WriterId WriterIdOf(const fdds::SampleInfo& info) {
-  WriterId id{};
-  for (std::size_t i = 0; i < id.size(); ++i) id[i] = info.publication_handle.value[i];
-  return id;
+  return ParticipantOf(info.publication_handle);
 }
 
 /// A DataReader of one topic: every valid sample goes to `on_sample` as soon as it arrives
@@ -256,6 +293,8 @@ class Reader final : public fdds::DataReaderListener {
 
   /// Writers currently matched.
   int matched() const { return matched_.load(); }
+  /// True if a writer of `participant` is matched.
+  bool MatchedWith(const ParticipantId& participant) const { return peers_.Contains(participant); }
   /// True if a writer was matched (or alive) and no writer is matched (or alive) any more: it
   /// exited, was killed, or stopped asserting liveliness for kLivelinessLease.
   bool WriterLost() const {
@@ -276,6 +315,7 @@ class Reader final : public fdds::DataReaderListener {
   }
   void on_subscription_matched(fdds::DataReader*,
                                const fdds::SubscriptionMatchedStatus& status) override {
+    peers_.Update(status.last_publication_handle, status.current_count_change);
     matched_ = status.current_count;
     if (status.current_count > 0) ever_matched_ = true;
     if (on_change_) on_change_();
@@ -294,6 +334,7 @@ class Reader final : public fdds::DataReaderListener {
   std::function<void()> on_change_;
   std::atomic<int> matched_{0}, alive_{0};
   std::atomic<bool> ever_matched_{false}, ever_alive_{false};
+  MatchedPeers peers_;
   fdds::DataReader* reader_ = nullptr;
 };
 

@@ -287,6 +287,20 @@ struct DdsOrchestrator::Impl {
     if (grant_writer.matched() < 3) {
       return fmt::format("writer of {} has {} of 3 readers", kGrantTopic, grant_writer.matched());
     }
+    // Counts can be met by an observer or another run's process: each joined process's own
+    // endpoints must be among them.
+    for (const Role role : kAllRoles) {
+      const ParticipantId& process = accepted_writers.at(role);
+      const bool record_matched = role == Role::kCrank ? crank_reader.MatchedWith(process)
+                                                       : LegReader(role)->MatchedWith(process);
+      if (!record_matched) {
+        return fmt::format("reader of {} has not matched the {}", RecordTopic(role),
+                           RoleName(role));
+      }
+      if (!grant_writer.MatchedWith(process)) {
+        return fmt::format("writer of {} has not matched the {}", kGrantTopic, RoleName(role));
+      }
+    }
     return "";
   }
 

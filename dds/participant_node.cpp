@@ -70,16 +70,15 @@ std::vector<Role> InputRoles(Role role) {
   return {};
 }
 
-/// Readers of a role's state: the other participants that read it (the orchestrator reads the
-/// record topic instead).
-int StateReaderCount(Role role) {
-  int count = 0;
+/// The roles that read a role's state (the orchestrator reads the record topic instead).
+std::vector<Role> StateReaderRoles(Role role) {
+  std::vector<Role> readers;
   for (const Role other : kAllRoles) {
     if (other == role) continue;
     const std::vector<Role> inputs = InputRoles(other);
-    if (std::find(inputs.begin(), inputs.end(), role) != inputs.end()) ++count;
+    if (std::find(inputs.begin(), inputs.end(), role) != inputs.end()) readers.push_back(other);
   }
-  return count;
+  return readers;
 }
 
 }  // namespace
@@ -96,7 +95,7 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
         done_writer(domain, kDoneTopic, kDoneQos),
         abort_writer(domain, kAbortTopic, kAbortQos),
         ack_reader(domain, kAnnounceAckTopic, kHandshakeQos,
-                   [this](const AnnounceAckMsg& m) { OnAck(m); }),
+                   [this](const AnnounceAckMsg& m, const WriterId& writer) { OnAck(m, writer); }),
         config_reader(domain, kConfigTopic, kConfigQos,
                       [this](const RunConfigMsg& m) { OnConfig(m); }),
         grant_reader(
@@ -143,7 +142,7 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
 
   // ---- Listener callbacks (Fast DDS threads).
 
-  void OnAck(const AnnounceAckMsg& m) {
+  void OnAck(const AnnounceAckMsg& m, const WriterId& writer) {
     if (FromWire(m.role()) != role || m.pid() != pid || m.host().to_string() != host) return;
     std::lock_guard lock(mutex);
     const std::string ack_run = GetRunId(m.run_id());
@@ -157,6 +156,7 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
       if (m.accepted()) {
         run_id = ack_run;
         watching_orchestrator = true;
+        orchestrator = writer;
       }
     }
     changed.notify_all();
@@ -314,7 +314,7 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
 
   /// The first endpoint that has not matched every peer it needs, or "" when all have.
   std::string Unmatched() const {
-    const int expected = StateReaderCount(role);
+    const int expected = static_cast<int>(StateReaderRoles(role).size());
     const int state_readers = leg_writer ? leg_writer->matched() : crank_writer->matched();
     if (state_readers < expected) {
       return fmt::format("writer of {} has {} of {} readers", StateTopic(role), state_readers,
@@ -331,6 +331,47 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
     }
     if (grant_reader.matched() < 1) return fmt::format("reader of {} has no writer", kGrantTopic);
     if (ready_writer.matched() < 1) return fmt::format("writer of {} has no reader", kReadyTopic);
+    // Counts can be met by an observer or by another run's orchestrator on the domain: the
+    // endpoints towards the orchestrator must have matched the one that accepted us.
+    if (orchestrator) {
+      const bool record_matched = leg_record_writer
+                                      ? leg_record_writer->MatchedWith(*orchestrator)
+                                      : crank_record_writer->MatchedWith(*orchestrator);
+      if (!record_matched) {
+        return fmt::format("writer of {} has not matched the orchestrator", RecordTopic(role));
+      }
+      if (!grant_reader.MatchedWith(*orchestrator)) {
+        return fmt::format("reader of {} has not matched the orchestrator", kGrantTopic);
+      }
+      if (!ready_writer.MatchedWith(*orchestrator)) {
+        return fmt::format("writer of {} has not matched the orchestrator", kReadyTopic);
+      }
+    }
+    return "";
+  }
+
+  /// Once the roster is known (lock held): the first state endpoint that has not matched the
+  /// run's own peer, or "". State is VOLATILE: published before the peer's reader matched, it
+  /// would be lost to it.
+  std::string UnmatchedPeers() const {
+    for (const Role reader : StateReaderRoles(role)) {
+      const ParticipantId& peer = (*roster)[static_cast<std::size_t>(reader)];
+      const bool matched =
+          leg_writer ? leg_writer->MatchedWith(peer) : crank_writer->MatchedWith(peer);
+      if (!matched) {
+        return fmt::format("writer of {} has not matched the {}'s reader", StateTopic(role),
+                           RoleName(reader));
+      }
+    }
+    for (const Role input : InputRoles(role)) {
+      const ParticipantId& peer = (*roster)[static_cast<std::size_t>(input)];
+      const bool matched = input == Role::kCrank ? crank_reader->MatchedWith(peer)
+                                                 : leg_readers.at(input)->MatchedWith(peer);
+      if (!matched) {
+        return fmt::format("reader of {} has not matched the {}'s writer", StateTopic(input),
+                           RoleName(input));
+      }
+    }
     return "";
   }
 
@@ -366,6 +407,16 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
       changed.wait_until(lock, std::min(deadline, Clock::now() + kResendPeriod), [&] {
         return granted_until_step >= -1 || stop_reason || abort_reason || grant_reader.WriterLost();
       });
+    }
+    // The first grant brought the roster: publish no state before the run's own peers matched.
+    while (!UnmatchedPeers().empty()) {
+      ThrowIfOver();
+      if (changed.wait_until(lock, deadline) == std::cv_status::timeout &&
+          !UnmatchedPeers().empty()) {
+        throw ProtocolError(fmt::format(
+            "{}: run {} started but not every peer of the roster matched within {} s: {}",
+            RoleName(role), run_id, options.join_timeout_s, UnmatchedPeers()));
+      }
     }
   }
 
@@ -502,6 +553,8 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
   std::int64_t unknown_writer_samples = 0;
   /// The accepted participant of each role (from the first grant), indexed by Role.
   std::optional<std::array<WriterId, 3>> roster;
+  /// The participant of the orchestrator that accepted this process (from its acknowledgement).
+  std::optional<ParticipantId> orchestrator;
   std::vector<std::pair<Sample, WriterId>> unverified_samples;
   // Main thread only.
   std::int64_t last_published_step = -1;

@@ -23,6 +23,7 @@ add_test(NAME plot_script
 set_tests_properties(plot_script PROPERTIES LABELS unit TIMEOUT 120)
 
 add_subdirectory(security)
+add_subdirectory(bus)
 add_subdirectory(multiprocess)
 add_subdirectory(inspect)
 add_subdirectory(faults)

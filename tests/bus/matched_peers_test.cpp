@@ -1,0 +1,119 @@
+// dds/bus.h with real Fast DDS participants in this process: a Writer and a Reader know *which*
+// participants they matched (MatchedWith), not only how many, and a sample's WriterId is its
+// writer's participant. The participants rely on this to tell their run's peers from an
+// observer or another run's process on the same domain (README.md, "What happens when...").
+// The topic name carries this process's pid, so no other test's endpoint can match ours. Every
+// wait has a timeout; nothing sleeps.
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <condition_variable>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+
+#include "dds/bus.h"
+
+namespace kneecosim {
+namespace {
+
+using dds_internal::Domain;
+using dds_internal::kStateQos;
+using dds_internal::Reader;
+using dds_internal::Writer;
+using dds_internal::WriterId;
+
+constexpr auto kTimeout = std::chrono::seconds(20);
+
+/// Signals from Fast DDS threads, waited for with a timeout.
+class Events {
+ public:
+  std::function<void()> Notifier() {
+    return [this] {
+      std::lock_guard lock(mutex_);
+      ++count_;
+      changed_.notify_all();
+    };
+  }
+  /// True once `done()` holds (re-checked on every event), false after kTimeout.
+  bool WaitFor(const std::function<bool()>& done) {
+    std::unique_lock lock(mutex_);
+    return changed_.wait_for(lock, kTimeout, done);
+  }
+  void Notify() { Notifier()(); }
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  int count_ = 0;
+};
+
+DdsOptions TestOptions() {
+  DdsOptions options;
+  options.domain_id = 201;
+  return options;
+}
+
+std::string TestTopic() { return "kneecosim_test/matched_peers/" + std::to_string(::getpid()); }
+
+TEST(MatchedPeersTest, WriterAndReaderNameTheParticipantsTheyMatched) {
+  Domain a(TestOptions(), "matched-peers-a");
+  Domain b(TestOptions(), "matched-peers-b");
+  Domain c(TestOptions(), "matched-peers-c");
+  ASSERT_NE(a.participant_id(), b.participant_id());
+  ASSERT_NE(b.participant_id(), c.participant_id());
+
+  Events events;
+  Writer<CrankStateMsgPubSubType> writer(a, TestTopic(), kStateQos, events.Notifier());
+  std::optional<WriterId> sample_writer;
+  std::mutex sample_mutex;
+  auto reader_b = std::make_unique<Reader<CrankStateMsgPubSubType>>(
+      b, TestTopic(), kStateQos,
+      [&](const CrankStateMsg&, const WriterId& id) {
+        {
+          std::lock_guard lock(sample_mutex);
+          sample_writer = id;
+        }
+        events.Notify();
+      },
+      events.Notifier());
+
+  ASSERT_TRUE(events.WaitFor([&] {
+    return writer.MatchedWith(b.participant_id()) && reader_b->MatchedWith(a.participant_id());
+  })) << "a's writer and b's reader did not match within the timeout";
+  EXPECT_FALSE(writer.MatchedWith(c.participant_id())) << "c has no reader yet";
+  EXPECT_FALSE(writer.MatchedWith(a.participant_id())) << "a has no reader";
+  EXPECT_FALSE(reader_b->MatchedWith(c.participant_id())) << "c has no writer";
+
+  CrankStateMsg message;
+  message.step(7);
+  writer.Write(message);
+  ASSERT_TRUE(events.WaitFor([&] {
+    std::lock_guard lock(sample_mutex);
+    return sample_writer.has_value();
+  })) << "b received nothing within the timeout";
+  {
+    std::lock_guard lock(sample_mutex);
+    EXPECT_EQ(*sample_writer, a.participant_id())
+        << "a sample's WriterId is its writer's participant";
+  }
+
+  // A second reader, in c: both are matched; then b's goes and only c's is left.
+  Reader<CrankStateMsgPubSubType> reader_c(
+      c, TestTopic(), kStateQos, [](const CrankStateMsg&) {}, events.Notifier());
+  ASSERT_TRUE(events.WaitFor([&] { return writer.MatchedWith(c.participant_id()); }));
+  EXPECT_TRUE(writer.MatchedWith(b.participant_id()));
+  EXPECT_EQ(writer.matched(), 2);
+  reader_b.reset();
+  ASSERT_TRUE(events.WaitFor([&] { return !writer.MatchedWith(b.participant_id()); }))
+      << "b's reader was deleted but a's writer still names b";
+  EXPECT_TRUE(writer.MatchedWith(c.participant_id()));
+  EXPECT_EQ(writer.matched(), 1);
+}
+
+}  // namespace
+}  // namespace kneecosim

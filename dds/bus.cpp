@@ -107,10 +107,10 @@ Domain::Domain(const DdsOptions& options, const std::string& participant_name)
       break;
   }
   // A killed process is noticed when its participant lease expires: its endpoints are unmatched
-  // and Reader::WriterLost() turns true. Fast DDS 2.9 ties AUTOMATIC writer liveliness to this
-  // lease (measured: a 1 s writer liveliness lease alone did not fire for a SIGKILLed writer), so
+  // and Reader::WriterLeft() turns true (measured: a 1 s writer liveliness lease alone did not
+  // fire for a SIGKILLed writer, and liveliness can blame the wrong process, see WriterLeft), so
   // the lease is what makes "participants exit within 2 s of losing the orchestrator" hold.
-  // Announcing every 250 ms leaves several announcements per lease for a loaded machine.
+  // Announcing every 150 ms leaves several announcements per lease for a loaded machine.
   qos.wire_protocol().builtin.discovery_config.leaseDuration = ToDuration(kParticipantLease);
   qos.wire_protocol().builtin.discovery_config.leaseDuration_announcementperiod =
       ToDuration(kParticipantAnnouncement);

@@ -58,11 +58,13 @@ const char* RecordTopic(Role role);
 /// Most steps in one record batch (the bound of the IDL sequence).
 inline constexpr std::size_t kMaxRecordBatch = 256;
 
-/// A writer that stops asserting liveliness for this long is lost (SPEC: a participant notices a
-/// lost orchestrator within 2 s).
+/// The AUTOMATIC liveliness the state, record and grant writers offer, for readers outside
+/// kneecosim. kneecosim itself notices a lost process by its endpoints being unmatched
+/// (kParticipantLease; Reader::WriterLeft says why liveliness is not used).
 inline constexpr std::chrono::milliseconds kLivelinessLease{1000};
 inline constexpr std::chrono::milliseconds kLivelinessAnnouncement{200};
-/// A process whose DDS participant is silent for this long is lost (its endpoints unmatched).
+/// A process whose DDS participant is silent for this long is lost (its endpoints unmatched;
+/// SPEC: a participant notices a lost orchestrator within 2 s).
 /// 750 ms: a kill -9 is noticed within about 0.8 s (README.md, "What happens when..." has the
 /// measured times); announced every 150 ms, five chances per lease even on a loaded machine (any
 /// message from the process renews the lease too, and a running participant sends one every step).
@@ -76,12 +78,11 @@ struct EndpointQos {
   bool liveliness = false;       ///< AUTOMATIC liveliness with a kLivelinessLease lease
 };
 /// State and record topics: every sample of every step must arrive, none overwritten (KEEP_ALL);
-/// volatile because nobody publishes state before every reader has matched; liveliness so that
-/// a killed participant is noticed within kLivelinessLease.
+/// volatile because nobody publishes state before every reader has matched.
 inline constexpr EndpointQos kStateQos{false, 0, true};
 /// Run configuration: durable so that start order does not matter.
 inline constexpr EndpointQos kConfigQos{true, 1, false};
-/// Grant: only the latest counts; durable and with liveliness (it is how participants watch the
+/// Grant: only the latest counts; durable (its writer leaving is how participants notice a lost
 /// orchestrator).
 inline constexpr EndpointQos kGrantQos{true, 1, true};
 /// Announce, ack, ready: resent until answered, so a lost one costs a resend period only.
@@ -112,6 +113,7 @@ class MatchedPeers {
     std::lock_guard lock(mutex_);
     if (change > 0) {
       peers_.insert(ParticipantOf(handle));
+      ever_.insert(ParticipantOf(handle));
     } else if (change < 0) {
       const auto it = peers_.find(ParticipantOf(handle));
       if (it != peers_.end()) peers_.erase(it);
@@ -121,10 +123,16 @@ class MatchedPeers {
     std::lock_guard lock(mutex_);
     return peers_.contains(participant);
   }
+  /// True if an endpoint of `participant` was matched and none is any more.
+  bool Left(const ParticipantId& participant) const {
+    std::lock_guard lock(mutex_);
+    return ever_.contains(participant) && !peers_.contains(participant);
+  }
 
  private:
   mutable std::mutex mutex_;
   std::multiset<ParticipantId> peers_;
+  std::set<ParticipantId> ever_;
 };
 
 /// One DomainParticipant with one publisher and one subscriber, the transports of
@@ -260,8 +268,7 @@ inline WriterId WriterIdOf(const fdds::SampleInfo& info) {
 }
 
 /// A DataReader of one topic: every valid sample goes to `on_sample` as soon as it arrives
-/// (from a Fast DDS thread; it must not block on DDS), match and liveliness changes to
-/// `on_change`.
+/// (from a Fast DDS thread; it must not block on DDS), match changes to `on_change`.
 template <class PubSubType>
 class Reader final : public fdds::DataReaderListener {
  public:
@@ -295,15 +302,12 @@ class Reader final : public fdds::DataReaderListener {
   int matched() const { return matched_.load(); }
   /// True if a writer of `participant` is matched.
   bool MatchedWith(const ParticipantId& participant) const { return peers_.Contains(participant); }
-  /// True if a writer was matched (or alive) and no writer is matched (or alive) any more: it
-  /// exited, was killed, or stopped asserting liveliness for kLivelinessLease.
-  bool WriterLost() const {
-    return (ever_matched_.load() && matched_.load() == 0) ||
-           (ever_alive_.load() && alive_.load() == 0);
-  }
-  /// True if a writer was matched and none is any more: its process left or its participant
-  /// lease expired (a stronger sign than liveliness alone, which a busy process can miss).
-  bool WriterGone() const { return ever_matched_.load() && matched_.load() == 0; }
+  /// True if a writer of `participant` was matched and none is any more: that process left, or
+  /// was silent for its participant lease (kParticipantLease: killed, stopped, cut off). Writer
+  /// liveliness is not used for this: Fast DDS 2.9 tracks AUTOMATIC liveliness per kind, not per
+  /// participant, so when one process dies the liveliness of another's writer can be reported
+  /// lost (seen here: a killed left leg reported as the right leg's loss).
+  bool WriterLeft(const ParticipantId& participant) const { return peers_.Left(participant); }
   const std::string& topic() const { return topic_; }
 
   void on_data_available(fdds::DataReader* reader) override {
@@ -317,13 +321,6 @@ class Reader final : public fdds::DataReaderListener {
                                const fdds::SubscriptionMatchedStatus& status) override {
     peers_.Update(status.last_publication_handle, status.current_count_change);
     matched_ = status.current_count;
-    if (status.current_count > 0) ever_matched_ = true;
-    if (on_change_) on_change_();
-  }
-  void on_liveliness_changed(fdds::DataReader*,
-                             const fdds::LivelinessChangedStatus& status) override {
-    alive_ = status.alive_count;
-    if (status.alive_count > 0) ever_alive_ = true;
     if (on_change_) on_change_();
   }
 
@@ -332,8 +329,7 @@ class Reader final : public fdds::DataReaderListener {
   std::string topic_;
   std::function<void(const Message&, const WriterId&)> on_sample_;
   std::function<void()> on_change_;
-  std::atomic<int> matched_{0}, alive_{0};
-  std::atomic<bool> ever_matched_{false}, ever_alive_{false};
+  std::atomic<int> matched_{0};
   MatchedPeers peers_;
   fdds::DataReader* reader_ = nullptr;
 };

@@ -195,12 +195,22 @@ Decoded Decode(const ReadyMsg& m) {
             Integer("pid", m.pid())}}};
 }
 
+/// Participant `index` of a grant's roster as Fast DDS prints a GUID prefix ("01.0f.a3...").
+std::string RosterEntry(const StepGrantMsg& m, std::size_t index) {
+  std::vector<std::string> bytes;
+  for (std::size_t i = 0; i < 12; ++i)
+    bytes.push_back(fmt::format("{:02x}", m.roster()[index * 12 + i]));
+  return fmt::format("{}", fmt::join(bytes, "."));
+}
+
 Decoded Decode(const StepGrantMsg& m) {
-  return {GetRunId(m.run_id()),
-          m.granted_until_step(),
-          "",
-          {{Text("run_id", GetRunId(m.run_id())),
-            Integer("granted_until_step", m.granted_until_step())}}};
+  return {
+      GetRunId(m.run_id()),
+      m.granted_until_step(),
+      "",
+      {{Text("run_id", GetRunId(m.run_id())), Integer("granted_until_step", m.granted_until_step()),
+        Text("roster_left_leg", RosterEntry(m, 0)), Text("roster_right_leg", RosterEntry(m, 1)),
+        Text("roster_crank", RosterEntry(m, 2))}}};
 }
 
 Row LegRow(const std::string& run_id, std::int64_t step, const std::string& role, double q,

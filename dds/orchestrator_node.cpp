@@ -177,25 +177,18 @@ struct DdsOrchestrator::Impl {
   const Reader<LegRecordMsgPubSubType>* LegReader(Role role) const {
     return role == Role::kLeftLeg ? &left_reader : &right_reader;
   }
-  bool StateWriterLost(Role role, bool gone_only) const {
-    if (role == Role::kCrank) {
-      return gone_only ? crank_reader.WriterGone() : crank_reader.WriterLost();
-    }
-    return gone_only ? LegReader(role)->WriterGone() : LegReader(role)->WriterLost();
-  }
-
-  /// A joined participant whose state writer disappeared before it was done (lock held). A
-  /// participant that is gone is named before one that only missed its liveliness: when one
-  /// process is killed, the others may stall on a loaded machine, but they are still there.
+  /// A joined participant whose record writer left before it was done (lock held).
   std::optional<Role> LostParticipant() const {
-    for (const bool gone_only : {true, false}) {
-      for (const auto& [role, participant] : joined) {
-        // A participant whose last sample is in has nothing more to give: its exit is no loss.
-        const auto latest = latest_step.find(role);
-        const bool finished = done.contains(role) || (latest != latest_step.end() &&
-                                                      latest->second >= scenario.StepCount());
-        if (!finished && StateWriterLost(role, gone_only)) return role;
-      }
+    for (const auto& [role, participant] : joined) {
+      // A participant whose last sample is in has nothing more to give: its exit is no loss.
+      const auto latest = latest_step.find(role);
+      const bool finished = done.contains(role) ||
+                            (latest != latest_step.end() && latest->second >= scenario.StepCount());
+      if (finished) continue;
+      const ParticipantId& process = accepted_writers.at(role);
+      const bool left = role == Role::kCrank ? crank_reader.WriterLeft(process)
+                                             : LegReader(role)->WriterLeft(process);
+      if (left) return role;
     }
     return std::nullopt;
   }

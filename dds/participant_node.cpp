@@ -155,7 +155,6 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
       // From now on this run's abort and samples count, even before the main thread wakes.
       if (m.accepted()) {
         run_id = ack_run;
-        watching_orchestrator = true;
         orchestrator = writer;
       }
     }
@@ -236,11 +235,14 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
 
   // ---- The main thread.
 
+  /// True if the orchestrator that accepted this process left (lock held).
+  bool OrchestratorLost() const { return orchestrator && grant_reader.WriterLeft(*orchestrator); }
+
   /// Throws if the run cannot go on (lock held).
   void ThrowIfOver() const {
     if (stop_reason) throw ProtocolError(*stop_reason);
     if (abort_reason) throw ProtocolError(*abort_reason);
-    if (watching_orchestrator && grant_reader.WriterLost()) {
+    if (OrchestratorLost()) {
       throw ProtocolError(fmt::format(
           "{}: orchestrator lost: the orchestrator of run {} on DDS domain {} left or was silent "
           "for its {} ms lease (it exited or was killed); giving up",
@@ -286,7 +288,6 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
                                       acknowledgement->reason));
     }
     run_id = acknowledgement->run_id;
-    watching_orchestrator = true;
   }
 
   ReceivedConfig AwaitConfig() {
@@ -405,7 +406,7 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
       ready_writer.Write(ready);
       lock.lock();
       changed.wait_until(lock, std::min(deadline, Clock::now() + kResendPeriod), [&] {
-        return granted_until_step >= -1 || stop_reason || abort_reason || grant_reader.WriterLost();
+        return granted_until_step >= -1 || stop_reason || abort_reason || OrchestratorLost();
       });
     }
     // The first grant brought the roster: publish no state before the run's own peers matched.
@@ -487,7 +488,7 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
       awaited_grant = step;
       const bool woken = changed.wait_until(lock, deadline, [&] {
         return (awaited.empty() && granted_until_step >= step) || stop_reason || abort_reason ||
-               grant_reader.WriterLost();
+               OrchestratorLost();
       });
       if (woken) continue;
       for (const Sample& sample : inbox) store.Insert(sample);
@@ -542,7 +543,6 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
   std::optional<Acknowledgement> acknowledgement;
   std::map<std::string, ReceivedConfig> configs;
   std::string run_id;
-  bool watching_orchestrator = false;
   std::int64_t granted_until_step = -2;
   std::optional<std::string> abort_reason, stop_reason;
   std::vector<Sample> inbox;

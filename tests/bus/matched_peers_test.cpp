@@ -68,7 +68,9 @@ TEST(MatchedPeersTest, WriterAndReaderNameTheParticipantsTheyMatched) {
   ASSERT_NE(b.participant_id(), c.participant_id());
 
   Events events;
-  Writer<CrankStateMsgPubSubType> writer(a, TestTopic(), kStateQos, events.Notifier());
+  auto writer_a = std::make_unique<Writer<CrankStateMsgPubSubType>>(a, TestTopic(), kStateQos,
+                                                                    events.Notifier());
+  auto& writer = *writer_a;
   std::optional<WriterId> sample_writer;
   std::mutex sample_mutex;
   auto reader_b = std::make_unique<Reader<CrankStateMsgPubSubType>>(
@@ -113,6 +115,15 @@ TEST(MatchedPeersTest, WriterAndReaderNameTheParticipantsTheyMatched) {
       << "b's reader was deleted but a's writer still names b";
   EXPECT_TRUE(writer.MatchedWith(c.participant_id()));
   EXPECT_EQ(writer.matched(), 1);
+
+  // WriterLeft names the participant whose writer went, and only one that was matched.
+  EXPECT_FALSE(reader_c.WriterLeft(a.participant_id())) << "a's writer is still there";
+  EXPECT_FALSE(reader_c.WriterLeft(b.participant_id())) << "b never had a writer";
+  writer_a.reset();
+  ASSERT_TRUE(events.WaitFor([&] { return reader_c.WriterLeft(a.participant_id()); }))
+      << "a's writer was deleted but c's reader does not say it left";
+  EXPECT_FALSE(reader_c.WriterLeft(b.participant_id()));
+  EXPECT_EQ(reader_c.matched(), 0);
 }
 
 }  // namespace

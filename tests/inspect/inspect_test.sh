@@ -199,7 +199,14 @@ for step, row in enumerate(trajectory):
             continue
         got = (table[step]["theta_rad"], table[step]["omega_rad_s"])
         assert got == (row["crank_theta"], row["crank_omega"]), ("crank", step, got)
-print(f"{len(trajectory)} steps equal in the record files; {checked_states} leg state rows too")
+grants = list(csv.DictReader(open(f"{sys.argv[2]}/kneecosim_grant.csv")))
+rosters = {(g["roster_left_leg"], g["roster_right_leg"], g["roster_crank"]) for g in grants}
+assert len(rosters) == 1, ("the roster changed during the run", rosters)
+roster = rosters.pop()
+assert len(set(roster)) == 3 and all(len(p.split(".")) == 12 for p in roster), roster
+assert "00.00.00.00.00.00.00.00.00.00.00.00" not in roster, roster
+print(f"{len(trajectory)} steps equal in the record files; {checked_states} leg state rows too; "
+      f"roster {roster}")
 EOF
     compare_with_inproc paper --set cosim.t_end=2
     ;;

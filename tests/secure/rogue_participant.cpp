@@ -142,8 +142,10 @@ int main(int argc, char** argv) {
     fdds::DataWriter* record_writer =
         publisher->create_datawriter(record_topic, writer_qos, &writer_listener);
     // A forged crank: steps 0..1999 over and over (secure_test.sh runs 2000 steps; a cycle takes
-    // 0.2 s, so forged steps land ahead of the real ones), the right run id, a wild reference
-    // angle. It would change the legs' inputs and the recorded crank if anyone accepted it.
+    // about 0.5 s, so forged steps land ahead of the real ones), the right run id, a wild
+    // reference angle. It would change the legs' inputs and the recorded crank if anyone accepted
+    // it. Not faster: a forger that takes a whole core starves the secured processes' handshakes
+    // on a 2-core machine, and Fast DDS 2.9 may then never finish one.
     long step = 0;
     while (std::chrono::steady_clock::now() < deadline) {
       for (int i = 0; i < 50; ++i, ++step) {
@@ -170,7 +172,7 @@ int main(int argc, char** argv) {
         record.entries().push_back(entry);
         if (record_writer->write(&record)) ++samples;
       }
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      std::this_thread::sleep_for(std::chrono::milliseconds(12));
     }
   }
   std::printf("matched=%d samples=%ld\n", matched.load(), samples.load());

@@ -14,7 +14,7 @@ namespace {
 /// What every inspection command is told.
 struct CommonOptions {
   int domain = 0;
-  std::string dds_transport = "default";
+  std::string dds_transport = kDefaultDdsTransport;
   std::string run_id;
 };
 
@@ -33,11 +33,8 @@ struct InspectCommandOptions {
 void AddCommonOptions(CLI::App* command, CommonOptions& common, bool with_run_id) {
   command->add_option("--domain", common.domain, "DDS domain id of the run")
       ->check(CLI::Range(0, 232));
-  command
-      ->add_option("--dds-transport", common.dds_transport,
-                   "default: Fast DDS defaults (shared memory + UDP, data-sharing); shm: shared "
-                   "memory only; udp: UDPv4 only (needed from another host, or for tshark)")
-      ->check(CLI::IsMember({"default", "shm", "udp"}));
+  command->add_option("--dds-transport", common.dds_transport, kDdsTransportHelp)
+      ->check(CLI::IsMember(DdsTransportChoices()));
   if (with_run_id) {
     command->add_option("--run-id", common.run_id, "Only samples of this run (default: any)");
   }

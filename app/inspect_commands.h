@@ -2,7 +2,7 @@
 /// @file
 /// `kneecosim topics | echo | hz | record`: watch a running co-simulation from another terminal
 /// or host (dds/inspect.h, README.md, "Watching a run"). Every command takes `--domain N` and
-/// `--dds-transport default|shm|udp` like the co-simulation's executables.
+/// `--dds-transport udp|default|shm` like the co-simulation's executables.
 
 #include <CLI/CLI.hpp>
 #include <functional>

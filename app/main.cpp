@@ -36,7 +36,7 @@ struct RunOptions {
   std::string transport = "dds";
   std::string mode = "cosim";
   int domain = 0;
-  std::string dds_transport = "default";
+  std::string dds_transport = kDefaultDdsTransport;
   std::string run_id;
   double join_timeout_s = 10.0;
   bool no_plots = false;
@@ -135,9 +135,8 @@ int main(int argc, char** argv) {
                   "the whole system (the reference)")
       ->check(CLI::IsMember({"cosim", "monolithic"}));
   run->add_option("--domain", run_options.domain, "DDS domain id")->check(CLI::Range(0, 232));
-  run->add_option("--dds-transport", run_options.dds_transport,
-                  "default: Fast DDS defaults; shm: shared memory only; udp: UDPv4 only")
-      ->check(CLI::IsMember({"default", "shm", "udp"}));
+  run->add_option("--dds-transport", run_options.dds_transport, kDdsTransportHelp)
+      ->check(CLI::IsMember(DdsTransportChoices()));
   run->add_option("--run-id", run_options.run_id, "DDS run id (default: host-pid-time)");
   run->add_option("--join-timeout", run_options.join_timeout_s,
                   "Seconds the orchestrator waits for the three participants")

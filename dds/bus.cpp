@@ -108,9 +108,10 @@ Domain::Domain(const DdsOptions& options, const std::string& participant_name)
   }
   // A killed process is noticed when its participant lease expires: its endpoints are unmatched
   // and Reader::WriterLeft() turns true (measured: a 1 s writer liveliness lease alone did not
-  // fire for a SIGKILLed writer, and liveliness can blame the wrong process, see WriterLeft), so
-  // the lease is what makes "participants exit within 2 s of losing the orchestrator" hold.
-  // Announcing every 150 ms leaves several announcements per lease for a loaded machine.
+  // fire for a SIGKILLed writer, and liveliness can blame the wrong process, see
+  // ApplyEndpointQos), so the lease is what makes "participants exit within 2 s of losing the
+  // orchestrator" hold. Announcing every 150 ms leaves several announcements per lease for a loaded
+  // machine.
   qos.wire_protocol().builtin.discovery_config.leaseDuration = ToDuration(kParticipantLease);
   qos.wire_protocol().builtin.discovery_config.leaseDuration_announcementperiod =
       ToDuration(kParticipantAnnouncement);
@@ -171,8 +172,10 @@ Domain::~Domain() {
 namespace {
 
 /// What writers and readers of a topic share (DataWriterQos and DataReaderQos name these
-/// policies alike): RELIABLE, the durability, the history and, where asked, AUTOMATIC
-/// liveliness.
+/// policies alike): RELIABLE, the durability and the history. Liveliness stays at its default
+/// (AUTOMATIC, infinite lease): with a finite lease Fast DDS 2.9 unmatches a writer whose
+/// liveliness it believes lost, and it tracks AUTOMATIC liveliness per kind, not per process,
+/// so a killed right leg made a crank drop its orchestrator's grant writer (seen in CI).
 template <class EntityQos>
 void ApplyEndpointQos(EntityQos& qos, const EndpointQos& endpoint, bool data_sharing) {
   qos.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
@@ -189,10 +192,6 @@ void ApplyEndpointQos(EntityQos& qos, const EndpointQos& endpoint, bool data_sha
     qos.resource_limits().max_samples_per_instance = 8192;
     qos.resource_limits().allocated_samples = 256;
   }
-  if (endpoint.liveliness) {
-    qos.liveliness().kind = fdds::AUTOMATIC_LIVELINESS_QOS;
-    qos.liveliness().lease_duration = ToDuration(kLivelinessLease);
-  }
   if (!data_sharing) qos.data_sharing().off();
 }
 
@@ -202,9 +201,6 @@ fdds::DataWriterQos Domain::WriterQos(const EndpointQos& endpoint) const {
   fdds::DataWriterQos qos = fdds::DATAWRITER_QOS_DEFAULT;
   ApplyEndpointQos(qos, endpoint, transport_ == DdsTransport::kDefault && !secure_);
   qos.reliability().max_blocking_time = eprosima::fastrtps::Duration_t(1, 0);
-  if (endpoint.liveliness) {
-    qos.liveliness().announcement_period = ToDuration(kLivelinessAnnouncement);
-  }
   // A lost sample is repaired at the next heartbeat: 3 s by default would stall the lockstep.
   qos.reliable_writer_qos().times.heartbeatPeriod = eprosima::fastrtps::Duration_t(0, 100'000'000);
   return qos;

@@ -58,11 +58,6 @@ const char* RecordTopic(Role role);
 /// Most steps in one record batch (the bound of the IDL sequence).
 inline constexpr std::size_t kMaxRecordBatch = 256;
 
-/// The AUTOMATIC liveliness the state, record and grant writers offer, for readers outside
-/// kneecosim. kneecosim itself notices a lost process by its endpoints being unmatched
-/// (kParticipantLease; Reader::WriterLeft says why liveliness is not used).
-inline constexpr std::chrono::milliseconds kLivelinessLease{1000};
-inline constexpr std::chrono::milliseconds kLivelinessAnnouncement{200};
 /// A process whose DDS participant is silent for this long is lost (its endpoints unmatched;
 /// SPEC: a participant notices a lost orchestrator within 2 s).
 /// 750 ms: a kill -9 is noticed within about 0.8 s (README.md, "What happens when..." has the
@@ -75,22 +70,21 @@ inline constexpr std::chrono::milliseconds kParticipantAnnouncement{150};
 struct EndpointQos {
   bool transient_local = false;  ///< else VOLATILE
   int keep_last_depth = 0;       ///< 0: KEEP_ALL
-  bool liveliness = false;       ///< AUTOMATIC liveliness with a kLivelinessLease lease
 };
 /// State and record topics: every sample of every step must arrive, none overwritten (KEEP_ALL);
 /// volatile because nobody publishes state before every reader has matched.
-inline constexpr EndpointQos kStateQos{false, 0, true};
+inline constexpr EndpointQos kStateQos{false, 0};
 /// Run configuration: durable so that start order does not matter.
-inline constexpr EndpointQos kConfigQos{true, 1, false};
+inline constexpr EndpointQos kConfigQos{true, 1};
 /// Grant: only the latest counts; durable (its writer leaving is how participants notice a lost
 /// orchestrator).
-inline constexpr EndpointQos kGrantQos{true, 1, true};
+inline constexpr EndpointQos kGrantQos{true, 1};
 /// Announce, ack, ready: resent until answered, so a lost one costs a resend period only.
-inline constexpr EndpointQos kHandshakeQos{false, 16, false};
+inline constexpr EndpointQos kHandshakeQos{false, 16};
 /// Done: one per participant, durable.
-inline constexpr EndpointQos kDoneQos{true, 1, false};
+inline constexpr EndpointQos kDoneQos{true, 1};
 /// Abort: every one delivered.
-inline constexpr EndpointQos kAbortQos{false, 0, false};
+inline constexpr EndpointQos kAbortQos{false, 0};
 
 /// The GUID prefix of a DDS entity: the DomainParticipant (one per process) it belongs to. Fast
 /// DDS's instance handle of a publication or subscription is the entity's GUID (prefix, then
@@ -303,10 +297,8 @@ class Reader final : public fdds::DataReaderListener {
   /// True if a writer of `participant` is matched.
   bool MatchedWith(const ParticipantId& participant) const { return peers_.Contains(participant); }
   /// True if a writer of `participant` was matched and none is any more: that process left, or
-  /// was silent for its participant lease (kParticipantLease: killed, stopped, cut off). Writer
-  /// liveliness is not used for this: Fast DDS 2.9 tracks AUTOMATIC liveliness per kind, not per
-  /// participant, so when one process dies the liveliness of another's writer can be reported
-  /// lost (seen here: a killed left leg reported as the right leg's loss).
+  /// was silent for its participant lease (kParticipantLease: killed, stopped, cut off). Only
+  /// that participant's writers count: when one process dies, another's stay matched.
   bool WriterLeft(const ParticipantId& participant) const { return peers_.Left(participant); }
   const std::string& topic() const { return topic_; }
 

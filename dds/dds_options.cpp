@@ -28,6 +28,8 @@ DdsTransport ParseDdsTransport(const std::string& name) {
       fmt::format("--dds-transport {}: unknown transport; valid: default, shm, udp", name));
 }
 
+std::vector<std::string> DdsTransportChoices() { return {"udp", "default", "shm"}; }
+
 std::string DdsTransportName(DdsTransport transport) {
   switch (transport) {
     case DdsTransport::kDefault:

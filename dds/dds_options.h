@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace kneecosim {
 
@@ -21,10 +22,22 @@ DdsTransport ParseDdsTransport(const std::string& name);
 /// DdsTransport -> "default", "shm" or "udp".
 std::string DdsTransportName(DdsTransport transport);
 
+/// What every kneecosim executable uses without --dds-transport: UDPv4 only. Not Fast DDS's
+/// defaults: a process killed with kill -9 while it holds a shared-memory port's lock leaves it
+/// taken, and the port's owner goes deaf (README.md, "Shared memory"); UDP has no such lock and
+/// measured faster than the defaults here (README.md, "Throughput").
+inline constexpr const char* kDefaultDdsTransport = "udp";
+/// The --dds-transport choices ("udp", "default", "shm") and help text of every executable.
+std::vector<std::string> DdsTransportChoices();
+inline constexpr const char* kDdsTransportHelp =
+    "udp (the default): UDPv4 only; default: Fast DDS defaults (shared memory + UDPv4, "
+    "data-sharing); shm: shared memory only. With shared memory, a process killed with kill -9 "
+    "can leave a lock taken that deafens its peers";
+
 /// Options of one DDS process (participant or orchestrator).
 struct DdsOptions {
   int domain_id = 0;
-  DdsTransport transport = DdsTransport::kDefault;
+  DdsTransport transport = DdsTransport::kUdp;
   /// Orchestrator: this run's id. Participant: the run to join ("" joins the run of whichever
   /// orchestrator acknowledges it first).
   std::string run_id;

@@ -119,14 +119,13 @@ int ParticipantMain(Role role, int argc, char** argv, const ParticipantFactory& 
       program_dashed, RoleName(role))};
   DdsOptions options;
   options.join_timeout_s = 30.0;
-  std::string transport = "default";
+  std::string transport = kDefaultDdsTransport;
   app.add_option("--domain", options.domain_id, "DDS domain id")->check(CLI::Range(0, 232));
   app.add_option("--run-id", options.run_id,
                  "Join only the run with this id (default: the run of whichever orchestrator "
                  "answers first)");
-  app.add_option("--dds-transport", transport,
-                 "default: Fast DDS defaults; shm: shared memory only; udp: UDPv4 only")
-      ->check(CLI::IsMember({"default", "shm", "udp"}));
+  app.add_option("--dds-transport", transport, kDdsTransportHelp)
+      ->check(CLI::IsMember(DdsTransportChoices()));
   app.add_option("--join-timeout", options.join_timeout_s,
                  "Seconds to wait for an orchestrator to acknowledge, configure and start the run")
       ->check(CLI::PositiveNumber);

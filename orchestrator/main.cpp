@@ -1,7 +1,7 @@
 // kneecosim-orchestrator: steps one run of the left leg, right leg and crank processes over DDS
 // and records trajectory.csv, run.json and the plots.
 //   kneecosim-orchestrator SCENARIO [--set k=v]... --out DIR [--domain N] [--run-id ID]
-//                          [--join-timeout S] [--dds-transport default|shm|udp] [--no-plots]
+//                          [--join-timeout S] [--dds-transport udp|default|shm] [--no-plots]
 // Exit status: 0 ok, 1 run failure (join timeout, duplicate role, abort, lost participant),
 // 2 bad input (nothing written).
 
@@ -34,7 +34,7 @@ struct Options {
   std::string out;
   bool out_created = false;
   DdsOptions dds;
-  std::string transport = "default";
+  std::string transport = kDefaultDdsTransport;
   std::int64_t grant_window = kDefaultGrantWindow;
   bool no_plots = false;
   bool start_discovery_server = false;
@@ -149,9 +149,8 @@ int main(int argc, char** argv) {
   app.add_option("--step-timeout", options.dds.step_timeout_s,
                  "Seconds without a new trajectory row before the run is aborted")
       ->check(CLI::PositiveNumber);
-  app.add_option("--dds-transport", options.transport,
-                 "default: Fast DDS defaults; shm: shared memory only; udp: UDPv4 only")
-      ->check(CLI::IsMember({"default", "shm", "udp"}));
+  app.add_option("--dds-transport", options.transport, kDdsTransportHelp)
+      ->check(CLI::IsMember(DdsTransportChoices()));
   app.add_option("--grant-window", options.grant_window,
                  "Steps granted ahead of the last complete row")
       ->check(CLI::Range(1, 100000));

@@ -107,7 +107,9 @@ TEST(MatchedPeersTest, WriterAndReaderNameTheParticipantsTheyMatched) {
   // A second reader, in c: both are matched; then b's goes and only c's is left.
   Reader<CrankStateMsgPubSubType> reader_c(
       c, TestTopic(), kStateQos, [](const CrankStateMsg&) {}, events.Notifier());
-  ASSERT_TRUE(events.WaitFor([&] { return writer.MatchedWith(c.participant_id()); }));
+  ASSERT_TRUE(events.WaitFor([&] {
+    return writer.MatchedWith(c.participant_id()) && reader_c.MatchedWith(a.participant_id());
+  }));
   EXPECT_TRUE(writer.MatchedWith(b.participant_id()));
   EXPECT_EQ(writer.matched(), 2);
   reader_b.reset();

@@ -332,22 +332,28 @@ case $case_name in
         sleep 0.1
       done
       "$bin/kneecosim" run "$scenarios/paper.toml" --set cosim.t_end=0.2 --no-plots \
-        --out "$work/clean-$1" --domain "$domain" > "$work/clean-$1.out" 2>&1 ||
+        --out "$work/clean-$1" --domain "$domain" --dds-transport default \
+        >"$work/clean-$1.out" 2>&1 ||
         fail "the normal run after $1 crash runs failed"
       files
     }
+    # Fast DDS's default transports (shared memory, data-sharing): the ones that leave files.
     after_one=0
     for ((i = 1; i <= count; i++)); do
       rm -rf "$work/run"
-      start_run
+      start_run --dds-transport default
       wait_for_text "$log" "crank joined" 20
       wait_for_rows "$work/run/trajectory.csv.partial" 2 20
       for pid in "${children[@]}"; do kill -9 "$pid"; done
       wait_for "$launcher" 10
-      ((i == 1)) && after_one=$(count_after_clean_run 1)
+      if ((i == 1)); then
+        left_behind=$(files)
+        ((left_behind > 0)) || fail "the first crash run left no Fast DDS file: nothing to clean"
+        after_one=$(count_after_clean_run 1)
+      fi
     done
     after_all=$(count_after_clean_run "$count")
-    echo "measured: shm files after 1 crash run $after_one, after $count $after_all"
+    echo "measured: shm files right after 1 crash run $left_behind, after a clean run $after_one, after $count $after_all"
     ((after_all <= after_one)) || { ls -la /dev/shm >&2; fail "$after_all files after $count runs, $after_one after one"; }
     echo "ok: $after_all Fast DDS files in /dev/shm after $count crash runs ($after_one after one)"
     ;;

@@ -130,10 +130,6 @@ int main(int argc, char** argv) {
     writer_qos.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
     writer_qos.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
     writer_qos.history().depth = 64;
-    // The legs' readers ask for a 1 s liveliness lease; a writer must offer at least that.
-    writer_qos.liveliness().kind = fdds::AUTOMATIC_LIVELINESS_QOS;
-    writer_qos.liveliness().lease_duration = eprosima::fastrtps::Duration_t(1, 0);
-    writer_qos.liveliness().announcement_period = eprosima::fastrtps::Duration_t(0, 200000000);
     fdds::DataWriter* writer = publisher->create_datawriter(topic, writer_qos, &writer_listener);
     fdds::TypeSupport record_type(new CrankRecordMsgPubSubType());
     record_type.register_type(participant);

@@ -274,7 +274,8 @@ Decoded Decode(const StepDoneMsg& m) {
           m.step(),
           RoleText(m.role()),
           {{Text("run_id", GetRunId(m.run_id())), Integer("step", m.step()),
-            Text("role", RoleText(m.role()))}}};
+            Text("role", RoleText(m.role())), Integer("foreign_samples", m.foreign_samples()),
+            Integer("unknown_writer_samples", m.unknown_writer_samples())}}};
 }
 
 Decoded Decode(const AbortMsg& m) {

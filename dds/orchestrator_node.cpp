@@ -127,6 +127,8 @@ struct DdsOrchestrator::Impl {
     std::lock_guard lock(mutex);
     if (!OursLocked(m.run_id())) return;
     done.insert(FromWire(m.role()));
+    participants_ignored[FromWire(m.role())] =
+        IgnoredSamples{m.foreign_samples(), m.unknown_writer_samples()};
     ++events;
     changed.notify_all();
   }
@@ -454,6 +456,7 @@ struct DdsOrchestrator::Impl {
   std::int64_t wake_row = 0;
   std::optional<std::string> abort_reason, stop_reason;
   std::int64_t foreign_samples = 0;
+  std::map<Role, IgnoredSamples> participants_ignored;  // from the done messages
   std::int64_t unknown_writer_samples = 0;
   std::map<Role, WriterId> accepted_writers;  // the DDS participant of each joined process
   std::int64_t complete_rows = 0;             // trajectory rows recorded (steps 0..n-1)
@@ -502,7 +505,8 @@ std::vector<std::string> DdsOrchestrator::Addresses(const JoinedParticipant& par
 
 OrchestratorCounters DdsOrchestrator::counters() const {
   std::lock_guard lock(impl_->mutex);
-  return {impl_->foreign_samples, impl_->grants, impl_->unknown_writer_samples};
+  return {impl_->foreign_samples, impl_->grants, impl_->unknown_writer_samples,
+          impl_->participants_ignored};
 }
 
 }  // namespace kneecosim

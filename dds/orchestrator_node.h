@@ -8,6 +8,7 @@
 /// last complete row.
 
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -26,11 +27,19 @@ struct JoinedParticipant {
 };
 
 /// Counters for run.json.
+/// State samples a participant ignored (reported in its done message).
+struct IgnoredSamples {
+  std::int64_t foreign = 0;         ///< of other runs
+  std::int64_t unknown_writer = 0;  ///< of this run, from a writer not in the roster
+};
+
 struct OrchestratorCounters {
   std::int64_t foreign_samples = 0;  ///< samples of other runs ignored
   std::int64_t grants = 0;           ///< grant samples published
   /// Record samples of this run from a process that is not the accepted participant of the role.
   std::int64_t unknown_writer_samples = 0;
+  /// What each participant that said done ignored of its state inputs.
+  std::map<Role, IgnoredSamples> participants;
 };
 
 class DdsOrchestrator {

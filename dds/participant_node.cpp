@@ -618,6 +618,11 @@ ParticipantRunSummary DdsParticipantNode::Run(const ParticipantFactory& factory)
     SetRunId(done.run_id(), impl.run_id);
     done.step(config.step_count);
     done.role(ToWire(impl.role));
+    {
+      std::lock_guard lock(impl.mutex);
+      done.foreign_samples(impl.foreign_samples);
+      done.unknown_writer_samples(impl.unknown_writer_samples);
+    }
     impl.done_writer.Write(done);
     // Every state sample must reach its readers before this process exits.
     if (impl.leg_writer) impl.leg_writer->WaitForAcknowledgments(kFinalAckTimeout);

@@ -7,6 +7,23 @@
 
 namespace kneecosim {
 
+namespace {
+
+/// The orchestrator's counters into run.json; the participants' as far as their done came.
+void RecordCounters(const OrchestratorCounters& counters, nlohmann::ordered_json& extra) {
+  extra["grants"] = counters.grants;
+  extra["foreign_samples_ignored"] = counters.foreign_samples;
+  extra["unknown_writer_samples_ignored"] = counters.unknown_writer_samples;
+  nlohmann::ordered_json participants = nlohmann::ordered_json::object();
+  for (const auto& [role, ignored] : counters.participants) {
+    participants[RoleName(role)] = {{"foreign_samples_ignored", ignored.foreign},
+                                    {"unknown_writer_samples_ignored", ignored.unknown_writer}};
+  }
+  extra["participants_samples_ignored"] = participants;
+}
+
+}  // namespace
+
 Stepper DdsStepper(DdsOrchestrator& orchestrator, std::vector<JoinedParticipant> participants,
                    const DdsOptions& options, std::int64_t grant_window) {
   return [&orchestrator, participants = std::move(participants), options, grant_window](
@@ -27,16 +44,10 @@ Stepper DdsStepper(DdsOrchestrator& orchestrator, std::vector<JoinedParticipant>
     extra["grant_window"] = grant_window;
     try {
       const SteppingStats stats = orchestrator.Step(sink, progress);
-      const OrchestratorCounters counters = orchestrator.counters();
-      extra["grants"] = counters.grants;
-      extra["foreign_samples_ignored"] = counters.foreign_samples;
-      extra["unknown_writer_samples_ignored"] = counters.unknown_writer_samples;
+      RecordCounters(orchestrator.counters(), extra);
       return stats;
     } catch (const std::exception& error) {
-      const OrchestratorCounters counters = orchestrator.counters();
-      extra["grants"] = counters.grants;
-      extra["foreign_samples_ignored"] = counters.foreign_samples;
-      extra["unknown_writer_samples_ignored"] = counters.unknown_writer_samples;
+      RecordCounters(orchestrator.counters(), extra);
       orchestrator.Abort(error.what());
       throw;
     }

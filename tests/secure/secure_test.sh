@@ -170,9 +170,18 @@ case $case_name in
       fail "the forged crank states changed an unsecured run"
     grep -q "samples from unknown writers ignored" "$work/plain.log" ||
       fail "no participant counted the forged samples: $(grep 'done:' "$work/plain.log")"
-    # ... and the orchestrator takes crank records only from the crank that announced.
-    grep -Eq '"unknown_writer_samples_ignored": [1-9]' "$work/plain/run.json" ||
-      fail "the orchestrator counted no forged record: $(grep unknown_writer "$work/plain/run.json")"
+    # ... and the orchestrator takes crank records only from the crank that announced; run.json
+    # has both counts: the orchestrator's, and each leg's from its done message.
+    python3 - "$work/plain/run.json" <<'EOF' || fail "run.json does not count the forged samples"
+import json, sys
+record = json.load(open(sys.argv[1]))
+assert record["unknown_writer_samples_ignored"] > 0, record["unknown_writer_samples_ignored"]
+legs = record["participants_samples_ignored"]
+assert set(legs) == {"left_leg", "right_leg", "crank"}, legs
+for leg in ("left_leg", "right_leg"):
+    assert legs[leg]["unknown_writer_samples_ignored"] > 0, legs
+assert legs["crank"]["unknown_writer_samples_ignored"] == 0, legs  # nobody forged the legs
+EOF
     "$rogue" inject "$domain" 6 "$run_id" >"$work/rogue.log" 2>&1 &
     forger=$!
     pids+=($!)

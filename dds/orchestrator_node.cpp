@@ -485,7 +485,14 @@ DdsOrchestrator::DdsOrchestrator(const DdsOptions& options, const Scenario& scen
 
 DdsOrchestrator::~DdsOrchestrator() = default;
 
-std::vector<JoinedParticipant> DdsOrchestrator::Join() { return impl_->Join(); }
+std::vector<JoinedParticipant> DdsOrchestrator::Join() {
+  try {
+    return impl_->Join();
+  } catch (const std::exception& error) {
+    impl_->Abort(error.what());
+    throw;
+  }
+}
 
 SteppingStats DdsOrchestrator::Step(const RowSink& sink, const ProgressCallback& progress) {
   return impl_->Step(sink, progress);

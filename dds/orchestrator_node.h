@@ -52,7 +52,8 @@ class DdsOrchestrator {
 
   /// Waits up to options.join_timeout_s for exactly one participant of each role, ready and
   /// matched. Throws ProtocolError naming the missing roles, a duplicate role (both processes),
-  /// or a participant of another protocol version or build.
+  /// or a participant of another protocol version or build, after publishing an abort with that
+  /// reason (and refusing every announce still unanswered).
   std::vector<JoinedParticipant> Join();
 
   /// Steps the run (after Join): every row, in step order, to `sink`. Throws ProtocolError on a

@@ -69,14 +69,7 @@ Stepper LocalDdsStepper(const Scenario& scenario, const DdsOptions& options,
     SteppingStats stats;
     {
       DdsOrchestrator orchestrator(point_options, scenario, grant_window);
-      std::vector<JoinedParticipant> joined;
-      try {
-        joined = orchestrator.Join();
-      } catch (const std::exception& error) {
-        orchestrator.Abort(error.what());
-        throw;
-      }
-      stats = DdsStepper(orchestrator, joined, point_options, grant_window)(
+      stats = DdsStepper(orchestrator, orchestrator.Join(), point_options, grant_window)(
           sink, progress, participants_json, extra);
     }
     if (const int status = children.WaitAll(std::nullopt, std::chrono::milliseconds(5000));

@@ -93,13 +93,7 @@ int Run(Options& options, SignalWatcher& watcher) {
       "right_leg, crank\n",
       options.dds.run_id, scenario.name, options.dds.domain_id, options.transport);
   std::fflush(stdout);
-  std::vector<JoinedParticipant> joined;
-  try {
-    joined = orchestrator.Join();
-  } catch (const std::exception& error) {
-    orchestrator.Abort(error.what());
-    throw;
-  }
+  const std::vector<JoinedParticipant> joined = orchestrator.Join();
   for (const JoinedParticipant& p : joined) {
     const std::vector<std::string> addresses = orchestrator.Addresses(p);
     fmt::print("kneecosim-orchestrator: {} joined from {} pid {}{}\n", RoleName(p.role), p.host,

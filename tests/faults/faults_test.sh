@@ -36,14 +36,6 @@ case_name=$4
 shift 4
 work=$(mktemp -d)
 pids=()
-cleanup() {
-  for pid in "${pids[@]}"; do
-    pkill -9 -P "$pid" 2>/dev/null
-    kill -9 "$pid" 2>/dev/null
-  done
-  wait 2>/dev/null
-  rm -rf "$work"
-}
 trap cleanup EXIT
 
 fail() {
@@ -58,16 +50,6 @@ fail() {
 now() { date +%s.%N; }
 elapsed() { echo "$(now) - $1" | bc; }
 less_than() { (($(echo "$1 < $2" | bc))); }
-
-# Waits up to $3 s until file $1 matches grep pattern $2.
-wait_for_text() {
-  local file=$1 pattern=$2 seconds=$3
-  local deadline=$((SECONDS + seconds))
-  until grep -q -- "$pattern" "$file" 2>/dev/null; do
-    ((SECONDS >= deadline)) && fail "waited $seconds s for '$pattern' in $(basename "$file")"
-    sleep 0.02
-  done
-}
 
 # Waits up to $3 s until file $1 has at least $2 lines.
 wait_for_rows() {

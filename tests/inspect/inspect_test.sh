@@ -40,16 +40,6 @@ fail() {
   exit 1
 }
 
-# Waits up to $3 seconds for file $1 to contain the text $2.
-wait_for_text() {
-  local file=$1 text=$2 seconds=$3
-  local deadline=$((SECONDS + seconds))
-  until grep -q -- "$text" "$file" 2>/dev/null; do
-    ((SECONDS >= deadline)) && fail "no '$text' in $(basename "$file") within $seconds s"
-    sleep 0.05
-  done
-}
-
 # Starts `kneecosim run SCENARIO` over DDS in the background (run id $run_id, out $work/run).
 start_run() {
   local scenario=$1

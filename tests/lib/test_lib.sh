@@ -12,9 +12,24 @@ wait_for() {
   wait "$pid"
 }
 
-# EXIT trap: kills every child listed in the array `pids`, reaps them, removes `$work`.
+# EXIT trap: kills every process listed in the array `pids` and their children (a backgrounded
+# function or `kneecosim run` has some), reaps them, removes `$work`.
 cleanup() {
-  for pid in "${pids[@]}"; do kill -9 "$pid" 2>/dev/null; done
+  for pid in "${pids[@]}"; do
+    pkill -9 -P "$pid" 2>/dev/null
+    kill -9 "$pid" 2>/dev/null
+  done
   wait 2>/dev/null
   rm -rf "$work"
+}
+
+# Waits up to $3 seconds until file $1 contains the text $2; else fails the test (the driver's
+# `fail`).
+wait_for_text() {
+  local file=$1 text=$2 seconds=$3
+  local deadline=$((SECONDS + seconds))
+  until grep -q -- "$text" "$file" 2>/dev/null; do
+    ((SECONDS >= deadline)) && fail "waited $seconds s for '$text' in $(basename "$file")"
+    sleep 0.02
+  done
 }

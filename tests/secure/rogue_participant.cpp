@@ -3,13 +3,15 @@
 // that tries to read the kneecosim state topics, or to inject forged crank states (to the legs)
 // and crank records (to the orchestrator) into a run.
 //   kneecosim_rogue_participant read DOMAIN SECONDS [--security DIR --identity ID]
-//   kneecosim_rogue_participant inject DOMAIN SECONDS RUN_ID [--security DIR --identity ID]
+//   kneecosim_rogue_participant inject DOMAIN SECONDS RUN_ID [--steps N]
+//                               [--security DIR --identity ID]
 // It prints one line `matched=N samples=M` (read: writers matched, samples received; inject:
 // readers matched on both topics, samples written) and exits 0; 3 if its participant cannot be
 // created. Every wait is bounded by SECONDS.
 
 #include <atomic>
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
@@ -42,6 +44,12 @@ namespace {
 
 std::atomic<int> matched{0};
 std::atomic<long> samples{0};
+/// SIGTERM ends the run early, with the counts printed as at the deadline.
+volatile std::sig_atomic_t stop_requested = 0;
+extern "C" void RequestStop(int) { stop_requested = 1; }
+bool Running(std::chrono::steady_clock::time_point deadline) {
+  return stop_requested == 0 && std::chrono::steady_clock::now() < deadline;
+}
 
 struct CountingReader final : fdds::DataReaderListener {
   void on_data_available(fdds::DataReader* reader) override {
@@ -69,7 +77,8 @@ struct CountingWriter final : fdds::DataWriterListener {
 int main(int argc, char** argv) {
   if (argc < 4) {
     std::fprintf(stderr,
-                 "usage: %s read|inject DOMAIN SECONDS [RUN_ID] [--security DIR --identity ID]\n",
+                 "usage: %s read|inject DOMAIN SECONDS [RUN_ID] [--steps N] [--security DIR "
+                 "--identity ID]\n",
                  argv[0]);
     return 64;
   }
@@ -83,9 +92,11 @@ int main(int argc, char** argv) {
     run_id = argv[next++];
   }
   std::string security_dir, identity;
+  long forged_steps = 2000;
   for (; next + 1 < argc; next += 2) {
     if (std::strcmp(argv[next], "--security") == 0) security_dir = argv[next + 1];
     if (std::strcmp(argv[next], "--identity") == 0) identity = argv[next + 1];
+    if (std::strcmp(argv[next], "--steps") == 0) forged_steps = std::atol(argv[next + 1]);
   }
 
   fdds::DomainParticipantQos qos = fdds::PARTICIPANT_QOS_DEFAULT;
@@ -111,7 +122,10 @@ int main(int argc, char** argv) {
   type.register_type(participant);
   fdds::Topic* topic = participant->create_topic("kneecosim/crank/state", type.get_type_name(),
                                                  fdds::TOPIC_QOS_DEFAULT);
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  std::signal(SIGTERM, RequestStop);
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                            std::chrono::duration<double>(seconds));
   CountingReader reader_listener;
   CountingWriter writer_listener;
   if (mode == "read") {
@@ -120,7 +134,7 @@ int main(int argc, char** argv) {
     reader_qos.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
     reader_qos.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
     subscriber->create_datareader(topic, reader_qos, &reader_listener);
-    while (std::chrono::steady_clock::now() < deadline) {
+    while (Running(deadline)) {
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
   } else {
@@ -130,6 +144,10 @@ int main(int argc, char** argv) {
     writer_qos.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
     writer_qos.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
     writer_qos.history().depth = 64;
+    // Over UDP a flood loses datagrams; repaired at Fast DDS's default 3 s heartbeat, the legs
+    // would see no forged sample for seconds. kneecosim's writers use 100 ms (dds/bus.cpp).
+    writer_qos.reliable_writer_qos().times.heartbeatPeriod =
+        eprosima::fastrtps::Duration_t(0, 100'000'000);
     fdds::DataWriter* writer = publisher->create_datawriter(topic, writer_qos, &writer_listener);
     fdds::TypeSupport record_type(new CrankRecordMsgPubSubType());
     record_type.register_type(participant);
@@ -137,19 +155,19 @@ int main(int argc, char** argv) {
         "kneecosim/crank/record", record_type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
     fdds::DataWriter* record_writer =
         publisher->create_datawriter(record_topic, writer_qos, &writer_listener);
-    // A forged crank: steps 0..1999 over and over (secure_test.sh runs 2000 steps; a cycle takes
-    // about 0.5 s, so forged steps land ahead of the real ones), the right run id, a wild
+    // A forged crank: steps 0..N-1 over and over (--steps, default 2000; at about 4,000 samples/s
+    // forged steps land ahead of the real ones of a run of N steps), the right run id, a wild
     // reference angle. It would change the legs' inputs and the recorded crank if anyone accepted
     // it. Not faster: a forger that takes a whole core starves the secured processes' handshakes
     // on a 2-core machine, and Fast DDS 2.9 may then never finish one.
     long step = 0;
-    while (std::chrono::steady_clock::now() < deadline) {
+    while (Running(deadline)) {
       for (int i = 0; i < 50; ++i, ++step) {
         CrankStateMsg message;
         std::memset(message.run_id().data(), 0, message.run_id().size());
         std::memcpy(message.run_id().data(), run_id.data(),
                     std::min(run_id.size(), message.run_id().size() - 1));
-        message.step(step % 2000);
+        message.step(step % forged_steps);
         message.theta_rad(1000.0);
         message.omega_rad_s(1000.0);
         message.q_ref_rad({5.0, -5.0});

@@ -152,15 +152,20 @@ case $case_name in
 
   no_certificate_cannot_inject)
     # Pedaling: the legs use the crank's states (in the paper scenario they do not), so a forged
-    # crank state that were taken would change the trajectory.
+    # crank state that were taken would change the trajectory. 20 s (20,000 steps, a few seconds
+    # of stepping): long enough that forged samples arrive while it steps even when the parallel
+    # suite starves the forger.
     scenario="$scenarios/pedaling.toml"
+    short=(--set cosim.t_end=20)
     inproc
     run_id="inject-$$"
-    # Control: an unsecured run's crank-state readers (left and right leg) match the forger.
-    "$rogue" inject "$domain" 4 "$run_id-plain" >"$work/rogue-plain.log" 2>&1 &
+    # Control: an unsecured run's crank-state readers (left and right leg) match the forger,
+    # which forges from before the run starts until it has ended (SIGTERM).
+    "$rogue" inject "$domain" 60 "$run_id-plain" --steps 20000 >"$work/rogue-plain.log" 2>&1 &
     forger=$!
     pids+=($!)
     run_dds plain --run-id "$run_id-plain" || fail "unsecured run failed: $(tail -3 "$work/plain.log")"
+    kill -TERM "$forger"
     wait_for "$forger" 10 || fail "the control forger failed"
     grep -Eq "matched=[1-9]" "$work/rogue-plain.log" ||
       fail "control: the forger matched no reader of an unsecured run: $(cat "$work/rogue-plain.log")"
@@ -181,12 +186,26 @@ assert set(legs) == {"left_leg", "right_leg", "crank"}, legs
 for leg in ("left_leg", "right_leg"):
     assert legs[leg]["unknown_writer_samples_ignored"] > 0, legs
 assert legs["crank"]["unknown_writer_samples_ignored"] == 0, legs  # nobody forged the legs
+print("control run.json: orchestrator ignored", record["unknown_writer_samples_ignored"],
+      "forged records; legs ignored",
+      {leg: legs[leg]["unknown_writer_samples_ignored"] for leg in ("left_leg", "right_leg")},
+      "forged states")
 EOF
-    "$rogue" inject "$domain" 6 "$run_id" >"$work/rogue.log" 2>&1 &
+    # The secured run joins first: with an unsecured participant present from the start, Fast
+    # DDS 2.9 was seen to leave a secured process's handshake unfinished for over 30 s (README.md,
+    # "With DDS Security"). The forger then forges while it steps, until it has ended.
+    run_dds secured --security "$keys" "${secure_join[@]}" --run-id "$run_id" &
+    secured=$!
+    pids+=($!)
+    wait_for_text "$work/secured.log" "all joined and matched" 40
+    "$rogue" inject "$domain" 60 "$run_id" --steps 20000 >"$work/rogue.log" 2>&1 &
     forger=$!
     pids+=($!)
-    run_dds secured --security "$keys" "${secure_join[@]}" --run-id "$run_id" || fail "secured run failed"
+    wait_for "$secured" 60 || fail "secured run failed"
+    kill -TERM "$forger"
     wait_for "$forger" 10 || fail "the forger failed"
+    grep -Eq "samples=[1-9]" "$work/rogue.log" ||
+      fail "the forger wrote nothing while the secured run stepped: $(cat "$work/rogue.log")"
     grep -q "matched=0" "$work/rogue.log" ||
       fail "a forger without a certificate matched readers of a secured run: $(cat "$work/rogue.log")"
     cmp "$work/inproc/trajectory.csv" "$work/secured/trajectory.csv" ||

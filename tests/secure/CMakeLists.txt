@@ -1,5 +1,6 @@
-# DDS Security with the real executables on loopback (label `secure`), domain ids 181-200 (one per
-# test, so `ctest -j` never mixes two tests). The driver kills every child it started on exit.
+# DDS Security with the real executables on loopback (label `secure`), domain ids 181-188 (one per
+# test, so `ctest -j` never mixes two tests; 191-198: the secured half of a test with an unsecured
+# control, secure_test.sh use_secured_domain). The driver kills every child it started on exit.
 include(GoogleTest)
 
 # Every topic the DDS layer uses is in security's access table, written by the right roles.

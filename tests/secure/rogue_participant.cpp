@@ -142,8 +142,14 @@ int main(int argc, char** argv) {
     fdds::DataWriterQos writer_qos = fdds::DATAWRITER_QOS_DEFAULT;
     writer_qos.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
     writer_qos.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
-    writer_qos.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
-    writer_qos.history().depth = 64;
+    // KEEP_ALL with a small history: write() waits (up to 100 ms) for the readers to acknowledge,
+    // so the forger goes at their pace. A KEEP_LAST flood over UDP was seen to stall delivery
+    // after the first hundred samples.
+    writer_qos.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
+    writer_qos.resource_limits().max_samples = 256;
+    writer_qos.resource_limits().max_samples_per_instance = 256;
+    writer_qos.resource_limits().allocated_samples = 256;
+    writer_qos.reliability().max_blocking_time = eprosima::fastrtps::Duration_t(0, 100'000'000);
     // Over UDP a flood loses datagrams; repaired at Fast DDS's default 3 s heartbeat, the legs
     // would see no forged sample for seconds. kneecosim's writers use 100 ms (dds/bus.cpp).
     writer_qos.reliable_writer_qos().times.heartbeatPeriod =

@@ -74,6 +74,11 @@ run_dds() {
     "${short[@]}" "$@" >"$work/$name.log" 2>&1
 }
 
+# The secured half of a test whose unsecured control ran first goes to domain + 10 (191-198): on
+# the control's domain, Fast DDS 2.9 was seen to leave a secured handshake unfinished for over
+# 30 s right after the unsecured processes had gone (README.md, "With DDS Security").
+use_secured_domain() { domain=$((domain + 10)); }
+
 # Starts the orchestrator, left leg and right leg secured (run id $1, join timeout $2 s) in the
 # background; sets orchestrator_pid.
 start_secured_without_crank() {
@@ -140,6 +145,7 @@ case $case_name in
     wait_for "$reader" 15 || fail "the control reader failed"
     grep -Eq "matched=[1-9][0-9]* samples=[1-9]" "$work/rogue-plain.log" ||
       fail "control: the reader received nothing of an unsecured run: $(cat "$work/rogue-plain.log")"
+    use_secured_domain
     "$rogue" read "$domain" 6 >"$work/rogue.log" 2>&1 &
     reader=$!
     pids+=($!)
@@ -191,6 +197,7 @@ print("control run.json: orchestrator ignored", record["unknown_writer_samples_i
       {leg: legs[leg]["unknown_writer_samples_ignored"] for leg in ("left_leg", "right_leg")},
       "forged states")
 EOF
+    use_secured_domain
     # The secured run joins first: with an unsecured participant present from the start, Fast
     # DDS 2.9 was seen to leave a secured process's handshake unfinished for over 30 s (README.md,
     # "With DDS Security"). The forger then forges while it steps, until it has ended.

@@ -34,22 +34,21 @@ scenarios=$(realpath "$2")
 domain=$3
 case_name=$4
 shift 4
-work=$(mktemp -d)
-pids=()
-trap cleanup EXIT
-
-fail() {
-  echo "FAIL ($case_name $*)" >&2
-  for log in "$work"/*.log; do
-    [[ -f $log ]] && { echo "--- $(basename "$log")" >&2; tail -n 30 "$log" >&2; }
-  done
-  [[ -f $work/run/run.json ]] && { echo "--- run.json" >&2; head -c 3000 "$work/run/run.json" >&2; }
-  exit 1
-}
+start_work
 
 now() { date +%s.%N; }
 elapsed() { echo "$(now) - $1" | bc; }
 less_than() { (($(echo "$1 < $2" | bc))); }
+
+# Waits up to 10 s for `kneecosim run` ($launcher) to exit non-zero and leave no child; sets
+# `exited` to the seconds since $1 (a `now` timestamp).
+await_failed_run() {
+  wait_for "$launcher" 10
+  local status=$?
+  exited=$(elapsed "$1")
+  [[ $status -ne 0 && $status -ne 124 ]] || fail "kneecosim run exited with $status"
+  assert_no_child_left
+}
 
 # Waits up to $3 s until file $1 has at least $2 lines.
 wait_for_rows() {
@@ -129,11 +128,7 @@ case $case_name in
       wait_for_text "$log" "lost $role_name (" 10
       detected=$(elapsed "$killed_at")
     fi
-    wait_for "$launcher" 10
-    status=$?
-    exited=$(elapsed "$killed_at")
-    [[ $status -ne 0 && $status -ne 124 ]] || fail "kneecosim run exited with $status"
-    assert_no_child_left
+    await_failed_run "$killed_at"
     less_than "$detected" 3 || fail "detection took $detected s"
     less_than "$exited" 5 || fail "the processes took $exited s to exit"
     if [[ $role == orchestrator ]]; then
@@ -156,11 +151,7 @@ case $case_name in
     wait_for_rows "$work/run/trajectory.csv.partial" 1000 60
     kill -"$signal" "$launcher"
     sent_at=$(now)
-    wait_for "$launcher" 10
-    status=$?
-    exited=$(elapsed "$sent_at")
-    [[ $status -ne 0 && $status -ne 124 ]] || fail "kneecosim run exited with $status"
-    assert_no_child_left
+    await_failed_run "$sent_at"
     less_than "$exited" 3 || fail "took $exited s to stop"
     assert_aborted_record "interrupted by"
     echo "measured: signal $signal all_exited $exited"

@@ -28,17 +28,7 @@ scenarios=$(realpath "$3")
 domain=$4
 case_name=$5
 shift 5
-work=$(mktemp -d)
-pids=()
-trap cleanup EXIT
-
-fail() {
-  echo "FAIL ($case_name): $*" >&2
-  for log in "$work"/*.log; do
-    [[ -f $log ]] && { echo "--- $(basename "$log")" >&2; tail -n 20 "$log" >&2; }
-  done
-  exit 1
-}
+start_work
 
 # Starts `kneecosim run SCENARIO` over DDS in the background (run id $run_id, out $work/run).
 start_run() {

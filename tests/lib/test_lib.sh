@@ -1,6 +1,26 @@
 # Helpers shared by the bash drivers of the DDS tests (tests/multiprocess, faults, inspect,
 # secure, multihost). Source it; it defines functions only.
 
+# Makes the test's folder $work and an empty `pids`, and sets the traps: EXIT runs `cleanup`,
+# INT and TERM exit 130 (which runs the EXIT trap).
+start_work() {
+  work=$(mktemp -d)
+  pids=()
+  trap cleanup EXIT
+  trap 'exit 130' INT TERM
+}
+
+# Fails the test: "FAIL (<fail_label, default $case_name>): message" on stderr, then the last
+# lines of every log in $work and $work/run/run.json if there is one; exit 1.
+fail() {
+  echo "FAIL (${fail_label:-$case_name}): $*" >&2
+  for log in "$work"/*.log; do
+    [[ -f $log ]] && { echo "--- $(basename "$log")" >&2; tail -n 30 "$log" >&2; }
+  done
+  [[ -f $work/run/run.json ]] && { echo "--- run.json" >&2; head -c 3000 "$work/run/run.json" >&2; }
+  exit 1
+}
+
 # Waits up to $2 seconds for process $1 to exit; returns its status (124 on timeout).
 wait_for() {
   local pid=$1 seconds=$2

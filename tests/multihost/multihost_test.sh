@@ -62,13 +62,7 @@ for ns in $(ip netns list | grep -oE '^kc[0-9]+-(orch|left|right|crank|br)'); do
   kill -0 "$owner" 2>/dev/null || ip netns delete "$ns" 2>/dev/null
 done
 
-fail() {
-  echo "FAIL (multihost $variant): $*" >&2
-  for log in "$work"/*.log; do
-    [[ -f $log ]] && { echo "--- $(basename "$log")" >&2; tail -n 15 "$log" >&2; }
-  done
-  exit 1
-}
+fail_label="multihost $variant"
 
 # ---- the network: bridge namespace + one namespace per host.
 ip netns add "$prefix-br" || fail "cannot create a network namespace"

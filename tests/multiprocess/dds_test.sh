@@ -28,17 +28,7 @@ scenarios=$(realpath "$2")
 domain=$3
 case_name=$4
 shift 4
-work=$(mktemp -d)
-pids=()
-trap cleanup EXIT
-
-fail() {
-  echo "FAIL ($case_name): $*" >&2
-  for log in "$work"/*.log; do
-    [[ -f $log ]] && { echo "--- $(basename "$log")" >&2; tail -n 20 "$log" >&2; }
-  done
-  exit 1
-}
+start_work
 
 # inproc reference for SCENARIO with the --set arguments given.
 reference() {

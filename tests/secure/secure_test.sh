@@ -38,18 +38,8 @@ rogue=$(realpath "$2")
 scenarios=$(realpath "$3")
 domain=$4
 case_name=$5
-work=$(mktemp -d)
-pids=()
-trap cleanup EXIT
-trap 'exit 130' INT TERM # runs the EXIT trap
-
-fail() {
-  echo "FAIL (secure $case_name): $*" >&2
-  for log in "$work"/*.log; do
-    [[ -f $log ]] && { echo "--- $(basename "$log")" >&2; tail -n 15 "$log" >&2; }
-  done
-  exit 1
-}
+fail_label="secure $case_name"
+start_work
 
 short=(--set cosim.t_end=2)
 # The scenario of inproc and run_dds.

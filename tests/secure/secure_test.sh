@@ -54,8 +54,9 @@ inproc() {
 
 # A 4-process run with `kneecosim run`: $1 output name, the rest extra options.
 # Secured joins: an authentication handshake that Fast DDS 2.9 loses is resent only after a
-# while (joins measured 0.36-3.3 s, once more than 10 s in CI): give them 30 s.
-secure_join=(--join-timeout 30)
+# while (joins measured 0.36-3.3 s; in the loaded suite, now and then more than 30 s): give them
+# 60 s.
+secure_join=(--join-timeout 60)
 
 run_dds() {
   local name=$1
@@ -156,11 +157,17 @@ case $case_name in
     inproc
     run_id="inject-$$"
     # Control: an unsecured run's crank-state readers (left and right leg) match the forger,
-    # which forges from before the run starts until it has ended (SIGTERM).
+    # which forges from the moment the run has joined until it has ended (SIGTERM). (A forger
+    # started before the run was seen, in CI, to have none of its samples delivered once the run
+    # had its id.)
+    run_dds plain --run-id "$run_id-plain" &
+    plain=$!
+    pids+=($!)
+    wait_for_text "$work/plain.log" "all joined and matched" 40
     "$rogue" inject "$domain" 60 "$run_id-plain" --steps 20000 >"$work/rogue-plain.log" 2>&1 &
     forger=$!
     pids+=($!)
-    run_dds plain --run-id "$run_id-plain" || fail "unsecured run failed: $(tail -3 "$work/plain.log")"
+    wait_for "$plain" 60 || fail "unsecured run failed: $(tail -3 "$work/plain.log")"
     kill -TERM "$forger"
     wait_for "$forger" 10 || fail "the control forger failed"
     grep -Eq "matched=[1-9]" "$work/rogue-plain.log" ||
@@ -194,11 +201,11 @@ EOF
     run_dds secured --security "$keys" "${secure_join[@]}" --run-id "$run_id" &
     secured=$!
     pids+=($!)
-    wait_for_text "$work/secured.log" "all joined and matched" 40
+    wait_for_text "$work/secured.log" "all joined and matched" 70
     "$rogue" inject "$domain" 60 "$run_id" --steps 20000 >"$work/rogue.log" 2>&1 &
     forger=$!
     pids+=($!)
-    wait_for "$secured" 60 || fail "secured run failed"
+    wait_for "$secured" 100 || fail "secured run failed"
     kill -TERM "$forger"
     wait_for "$forger" 10 || fail "the forger failed"
     grep -Eq "samples=[1-9]" "$work/rogue.log" ||

@@ -82,7 +82,7 @@ int Run(const RunOptions& options) {
   description.make_plots = !options.no_plots;
   const auto make_stepper = [&](const Scenario& point) {
     if (options.mode == "monolithic") return MonolithicStepper(point);
-    if (dds) return LocalDdsStepper(point, dds_options, kDefaultGrantWindow);
+    if (dds) return LocalDdsStepper(point, dds_options, kDefaultGrantLead);
     return InProcessStepper(point);
   };
   const fs::path folder = CreateOutputFolder(options.out, scenario.name);

@@ -121,6 +121,32 @@ const std::vector<KeySpec>& Keys() {
        [](const Value& v) { return Num(v) == 0.0 || Num(v) == 1.0; },
        [](Scenario& s, const Value& v) { s.cosim.extrapolation_order = static_cast<int>(Num(v)); },
        [](const Scenario& s) -> Value { return static_cast<double>(s.cosim.extrapolation_order); }},
+      {"cosim", "scheme", Kind::kString, "\"waveform\" or \"jacobi\"",
+       [](const Value& v) {
+         const auto& s = std::get<std::string>(v);
+         return s == "waveform" || s == "jacobi";
+       },
+       [](Scenario& s, const Value& v) {
+         s.cosim.scheme =
+             std::get<std::string>(v) == "jacobi" ? CosimScheme::kJacobi : CosimScheme::kWaveform;
+       },
+       [](const Scenario& s) -> Value { return std::string(CosimSchemeName(s.cosim.scheme)); }},
+      {"cosim", "window", Kind::kNumber,
+       fmt::format("a whole number of macro steps from 1 to {} (0: tau / step)", kMaxWindowSteps),
+       [](const Value& v) {
+         return Num(v) >= 0 && Num(v) <= kMaxWindowSteps && Num(v) == std::floor(Num(v));
+       },
+       [](Scenario& s, const Value& v) {
+         s.cosim.window_steps = static_cast<std::int64_t>(Num(v));
+       },
+       // 0 (not given) stands for tau / h: Scenario::WindowSteps() resolves it.
+       [](const Scenario& s) -> Value { return static_cast<double>(s.cosim.window_steps); }},
+      KC_NUMBER("cosim", "tolerance", "a number > 0 (residual, the signals' own units)", Positive(),
+                cosim.tolerance),
+      {"cosim", "max_iterations", Kind::kNumber, "a whole number from 1 to 1000",
+       [](const Value& v) { return Num(v) >= 1 && Num(v) <= 1000 && Num(v) == std::floor(Num(v)); },
+       [](Scenario& s, const Value& v) { s.cosim.max_iterations = static_cast<int>(Num(v)); },
+       [](const Scenario& s) -> Value { return static_cast<double>(s.cosim.max_iterations); }},
   };
   return keys;
 }
@@ -264,11 +290,22 @@ void ValidateTogether(const Scenario& s, const std::string& source) {
          fmt::format("{} / {} = {}", s.drive.tau_s, s.cosim.step_s, ratio),
          "must be a whole number >= 1 (choose step = tau / n)");
   }
+  if (std::round(ratio) > static_cast<double>(kMaxWindowSteps)) {
+    Fail(source, "model.tau / cosim.step",
+         fmt::format("{} / {} = {}", s.drive.tau_s, s.cosim.step_s, ratio),
+         fmt::format("at most {} (the left leg's history travels in one waveform sample)",
+                     kMaxWindowSteps));
+  }
   const double steps = s.cosim.t_end_s / s.cosim.step_s;
   if (std::fabs(steps - std::round(steps)) > 1e-9 * std::max(1.0, steps)) {
     Fail(source, "cosim.t_end / cosim.step",
          fmt::format("{} / {} = {}", s.cosim.t_end_s, s.cosim.step_s, steps),
          "must be a whole number of steps");
+  }
+  if (s.cosim.extrapolation_order != 0 && s.cosim.scheme != CosimScheme::kJacobi) {
+    Fail(source, "cosim.extrapolation", fmt::format("{}", s.cosim.extrapolation_order),
+         "applies to cosim.scheme = \"jacobi\" only (waveform iteration interpolates its "
+         "inputs); set cosim.scheme = \"jacobi\" or leave cosim.extrapolation at 0");
   }
   if (steps > 1e9) {
     Fail(source, "cosim.t_end / cosim.step", fmt::format("{}", steps), "at most 1e9 steps");

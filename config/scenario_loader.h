@@ -9,7 +9,7 @@
 ///              radius thigh shank hip_x hip_y            (planar kinematics geometry, metres)
 ///   [initial]  left_q left_qdot right_q right_qdot crank_theta crank_omega
 ///              (a knee value may be "pedals": where the pedal puts it)
-///   [cosim]    t_end step rtol atol extrapolation
+///   [cosim]    t_end step rtol atol scheme window tolerance max_iterations extrapolation
 ///   [sweep]    key values figure
 /// Every error is a ConfigError whose one-line message names the file, the key, the value and
 /// what would be valid.

@@ -4,32 +4,38 @@
 
 namespace kneecosim {
 
+template <class KneeAt>
+double CrankParticipant::Acceleration(double theta, double omega, const KneeAt& knee) const {
+  double reaction = 0.0;
+  if (knees_.read()) {
+    for (const model::Side side : {model::Side::kLeft, model::Side::kRight}) {
+      const auto i = static_cast<std::size_t>(side);
+      const model::PedalReference pedal =
+          model::EvaluatePedalReference(scenario_.crank, side, theta);
+      const auto [q, qdot] = knee(i);
+      const double u = model::CleatTorque(scenario_.crank, pedal.q_ref_rad,
+                                          pedal.dq_ref_dtheta * omega, q, qdot);
+      reaction -= u * pedal.dq_ref_dtheta;
+    }
+  }
+  return model::CrankAcceleration(scenario_.crank, omega, reaction);
+}
+
 CrankParticipant::CrankParticipant(const Scenario& scenario)
     : scenario_(scenario),
+      plan_(scenario_),
+      knees_(scenario_, plan_),
       integrator_(
           "crank", 2,
           [this](double t, std::span<const double> y, std::span<double> ydot) {
-            const double h = scenario_.cosim.step_s;
-            double reaction = 0.0;
-            for (const model::Side side : {model::Side::kLeft, model::Side::kRight}) {
-              const auto i = static_cast<std::size_t>(side);
-              const model::PedalReference pedal =
-                  model::EvaluatePedalReference(scenario_.crank, side, y[0]);
-              const double q =
-                  CouplingSignal(order_, knee_q_[i][0], knee_q_[i][1], t, step_start_s_, h);
-              const double qdot =
-                  CouplingSignal(order_, knee_qdot_[i][0], knee_qdot_[i][1], t, step_start_s_, h);
-              const double u = model::CleatTorque(scenario_.crank, pedal.q_ref_rad,
-                                                  pedal.dq_ref_dtheta * y[1], q, qdot);
-              reaction -= u * pedal.dq_ref_dtheta;
-            }
             ydot[0] = y[1];
-            ydot[1] = model::CrankAcceleration(scenario_.crank, y[1], reaction);
+            ydot[1] = Acceleration(y[0], y[1], [&](std::size_t i) { return knees_.Knee(i, t); });
           },
           scenario.cosim.tolerances) {}
 
-CrankState CrankParticipant::MakeSample(std::int64_t step, double theta, double omega) const {
-  CrankState sample{step, theta, omega, {}, {}};
+CrankState CrankParticipant::MakeSample(std::int64_t step, double theta, double omega,
+                                        double alpha) const {
+  CrankState sample{step, theta, omega, alpha, {}, {}};
   for (const model::Side side : {model::Side::kLeft, model::Side::kRight}) {
     const auto i = static_cast<std::size_t>(side);
     const model::PedalReference pedal = model::EvaluatePedalReference(scenario_.crank, side, theta);
@@ -39,34 +45,37 @@ CrankState CrankParticipant::MakeSample(std::int64_t step, double theta, double 
   return sample;
 }
 
-std::vector<Sample> CrankParticipant::Initialize(const InputStore&) {
-  const std::array<double, 2> y0 = {scenario_.initial.crank_theta_rad,
-                                    scenario_.initial.crank_omega_rad_s};
-  integrator_.Reinitialize(0.0, y0);
-  return {MakeSample(0, y0[0], y0[1])};
+std::vector<Sample> CrankParticipant::Initialize(const WaveformStore&) {
+  const double theta = scenario_.initial.crank_theta_rad;
+  const double omega = scenario_.initial.crank_omega_rad_s;
+  // theta''(0), for the guess of window 0: the knees' initial states are the scenario's.
+  const std::array<KneeInitial, 2> knees = {ResolveKneeInitial(scenario_, model::Side::kLeft),
+                                            ResolveKneeInitial(scenario_, model::Side::kRight)};
+  const double alpha = Acceleration(theta, omega, [&](std::size_t i) {
+    return std::pair{knees[i].q_rad, knees[i].qdot_rad_s};
+  });
+  return {MakeSample(0, theta, omega, alpha)};
 }
 
-std::vector<InputKey> CrankParticipant::RequiredInputs(std::int64_t step) const {
-  std::vector<InputKey> keys = {{Role::kLeftLeg, step}, {Role::kRightLeg, step}};
-  if (scenario_.cosim.extrapolation_order == 1 && step > 0) {
-    keys.push_back({Role::kLeftLeg, step - 1});
-    keys.push_back({Role::kRightLeg, step - 1});
-  }
-  return keys;
+std::vector<SampleKey> CrankParticipant::ConvergedInputs(const WindowSpan& span) const {
+  return knees_.ConvergedInputs(span);
 }
 
-std::vector<Sample> CrankParticipant::Step(std::int64_t step, const InputStore& inputs) {
-  order_ = step > 0 ? scenario_.cosim.extrapolation_order : 0;
-  for (const Role role : {Role::kLeftLeg, Role::kRightLeg}) {
-    const auto i = static_cast<std::size_t>(role);  // kLeftLeg = Side::kLeft, kRightLeg = kRight
-    const LegState& now = inputs.Leg(role, step);
-    const LegState& previous = order_ == 1 ? inputs.Leg(role, step - 1) : now;
-    knee_q_[i] = {now.q_rad, previous.q_rad};
-    knee_qdot_[i] = {now.qdot_rad_s, previous.qdot_rad_s};
-  }
-  step_start_s_ = scenario_.TimeAt(step);
-  const auto y = AdvanceMacroStep(integrator_, scenario_, role(), step);
-  return {MakeSample(step + 1, y[0], y[1])};
+std::vector<Sample> CrankParticipant::Integrate(const WindowInputs& inputs) {
+  const WindowSpan& span = inputs.span();
+  const CrankState& start = inputs.Crank(span.first_step);
+  knees_.Bind(inputs);
+  const std::array<double, 2> y0 = {start.theta_rad, start.omega_rad_s};
+  std::vector<Sample> points;
+  points.reserve(static_cast<std::size_t>(span.last_step - span.first_step));
+  IntegrateWindow(integrator_, scenario_, role(), span, y0,
+                  [&](std::int64_t step, std::span<const double> y) {
+                    const double t = scenario_.TimeAt(step);
+                    const double alpha =
+                        Acceleration(y[0], y[1], [&](std::size_t i) { return knees_.Knee(i, t); });
+                    points.emplace_back(MakeSample(step, y[0], y[1], alpha));
+                  });
+  return points;
 }
 
 }  // namespace kneecosim

@@ -1,8 +1,9 @@
 #pragma once
 /// @file
 /// Crank participant:  I theta'' + d_c theta' = - sum_i u_i dq_ref_i/dtheta  (model/crank.h),
-/// with the knees' q_i, q_i' from their step-k samples held (or extrapolated) over the step.
-/// Publishes theta, theta' and each knee's reference q_ref_i, q_ref_i' every step.
+/// with the knees' q_i, q_i' from their samples (runtime/participant.h, KneeCoupling).
+/// Publishes theta, theta', theta'' and each knee's reference q_ref_i, q_ref_i' at every macro
+/// point.
 
 #include "model/cvode_integrator.h"
 #include "runtime/participant.h"
@@ -13,19 +14,20 @@ class CrankParticipant final : public Participant {
  public:
   explicit CrankParticipant(const Scenario& scenario);
   Role role() const override { return Role::kCrank; }
-  std::vector<Sample> Initialize(const InputStore& inputs) override;
-  std::vector<InputKey> RequiredInputs(std::int64_t step) const override;
-  std::vector<Sample> Step(std::int64_t step, const InputStore& inputs) override;
+  std::vector<Sample> Initialize(const WaveformStore& inputs) override;
+  std::vector<SampleKey> ConvergedInputs(const WindowSpan& span) const override;
+  std::vector<Sample> Integrate(const WindowInputs& inputs) override;
 
  private:
-  CrankState MakeSample(std::int64_t step, double theta, double omega) const;
+  /// theta'' at t for the crank state (theta, theta') and the knees given by `knee(side)`.
+  template <class KneeAt>
+  double Acceleration(double theta, double omega, const KneeAt& knee) const;
+  CrankState MakeSample(std::int64_t step, double theta, double omega, double alpha) const;
 
   Scenario scenario_;
+  CouplingPlan plan_;
+  KneeCoupling knees_;  ///< the knee inputs of the iteration being integrated, read by the RHS
   model::CvodeIntegrator integrator_;
-  // Knee signals of the step being integrated, [side][now, previous], read by the RHS.
-  std::array<std::array<double, 2>, 2> knee_q_{}, knee_qdot_{};
-  double step_start_s_ = 0.0;
-  int order_ = 0;
 };
 
 }  // namespace kneecosim

@@ -72,18 +72,6 @@ const char* StateTopic(Role role) {
   return kCrankStateTopic;
 }
 
-const char* RecordTopic(Role role) {
-  switch (role) {
-    case Role::kLeftLeg:
-      return kLeftLegRecordTopic;
-    case Role::kRightLeg:
-      return kRightLegRecordTopic;
-    case Role::kCrank:
-      return kCrankRecordTopic;
-  }
-  return kCrankRecordTopic;
-}
-
 Domain::Domain(const DdsOptions& options, const std::string& participant_name)
     : domain_id_(options.domain_id), transport_(options.transport) {
   // KNEECOSIM_DDS_LOG=1 shows Fast DDS's warnings (default: errors only).
@@ -306,92 +294,71 @@ Role FromWire(RoleId role) {
                   static_cast<int>(role)));
 }
 
-namespace {
-
-// The per-step state messages and the record entries have the same fields under the same
-// names: one copy of each field list serves both.
-template <class Wire>
-void SetLegFields(Wire& wire, const LegState& state) {
-  wire.step(state.step);
-  wire.q_rad(state.q_rad);
-  wire.qdot_rad_s(state.qdot_rad_s);
-  wire.drive_torque(state.drive_torque);
-  wire.kink_torque(state.kink_torque);
-  wire.kink_torque_rate(state.kink_torque_rate);
-}
-
-template <class Wire>
-LegState GetLegFields(const Wire& wire, Role role) {
-  LegState state;
-  state.role = role;
-  state.step = wire.step();
-  state.q_rad = wire.q_rad();
-  state.qdot_rad_s = wire.qdot_rad_s();
-  state.drive_torque = wire.drive_torque();
-  state.kink_torque = wire.kink_torque();
-  state.kink_torque_rate = wire.kink_torque_rate();
-  return state;
-}
-
-template <class Wire>
-void SetCrankFields(Wire& wire, const CrankState& state) {
-  wire.step(state.step);
-  wire.theta_rad(state.theta_rad);
-  wire.omega_rad_s(state.omega_rad_s);
-  wire.q_ref_rad({state.q_ref_rad[0], state.q_ref_rad[1]});
-  wire.q_ref_rate_rad_s({state.q_ref_rate_rad_s[0], state.q_ref_rate_rad_s[1]});
-}
-
-template <class Wire>
-CrankState GetCrankFields(const Wire& wire) {
-  CrankState state;
-  state.step = wire.step();
-  state.theta_rad = wire.theta_rad();
-  state.omega_rad_s = wire.omega_rad_s();
-  state.q_ref_rad = {wire.q_ref_rad()[0], wire.q_ref_rad()[1]};
-  state.q_ref_rate_rad_s = {wire.q_ref_rate_rad_s()[0], wire.q_ref_rate_rad_s()[1]};
-  return state;
-}
-
-}  // namespace
-
-LegStateMsg ToWire(const LegState& state, const std::string& run_id) {
-  LegStateMsg message;
+void ToWire(const Waveform& waveform, const std::string& run_id, LegWaveformMsg& message) {
   SetRunId(message.run_id(), run_id);
-  message.role(ToWire(state.role));
-  SetLegFields(message, state);
-  return message;
+  message.window(waveform.window);
+  message.iteration(waveform.iteration);
+  message.role(ToWire(waveform.role));
+  message.residual(waveform.residual);
+  auto& points = message.points();
+  points.resize(waveform.points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const auto& state = std::get<LegState>(waveform.points[i]);
+    LegPoint& point = points[i];
+    point.step(state.step);
+    point.q_rad(state.q_rad);
+    point.qdot_rad_s(state.qdot_rad_s);
+    point.qddot_rad_s2(state.qddot_rad_s2);
+    point.drive_torque(state.drive_torque);
+    point.kink_torque(state.kink_torque);
+    point.kink_torque_rate(state.kink_torque_rate);
+  }
 }
 
-LegState FromWire(const LegStateMsg& message) {
-  return GetLegFields(message, FromWire(message.role()));
-}
-
-CrankStateMsg ToWire(const CrankState& state, const std::string& run_id) {
-  CrankStateMsg message;
+void ToWire(const Waveform& waveform, const std::string& run_id, CrankWaveformMsg& message) {
   SetRunId(message.run_id(), run_id);
-  SetCrankFields(message, state);
-  return message;
+  message.window(waveform.window);
+  message.iteration(waveform.iteration);
+  message.residual(waveform.residual);
+  auto& points = message.points();
+  points.resize(waveform.points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const auto& state = std::get<CrankState>(waveform.points[i]);
+    CrankPoint& point = points[i];
+    point.step(state.step);
+    point.theta_rad(state.theta_rad);
+    point.omega_rad_s(state.omega_rad_s);
+    point.alpha_rad_s2(state.alpha_rad_s2);
+    point.q_ref_rad({state.q_ref_rad[0], state.q_ref_rad[1]});
+    point.q_ref_rate_rad_s({state.q_ref_rate_rad_s[0], state.q_ref_rate_rad_s[1]});
+  }
 }
 
-CrankState FromWire(const CrankStateMsg& message) { return GetCrankFields(message); }
-
-LegRecordEntry ToRecordEntry(const LegState& state) {
-  LegRecordEntry entry;
-  SetLegFields(entry, state);
-  return entry;
+Waveform FromWire(const LegWaveformMsg& message) {
+  Waveform waveform{
+      FromWire(message.role()), message.window(), message.iteration(), message.residual(), {}};
+  waveform.points.reserve(message.points().size());
+  for (const LegPoint& point : message.points()) {
+    waveform.points.emplace_back(LegState{
+        waveform.role, point.step(), point.q_rad(), point.qdot_rad_s(), point.qddot_rad_s2(),
+        point.drive_torque(), point.kink_torque(), point.kink_torque_rate()});
+  }
+  return waveform;
 }
 
-LegState FromRecordEntry(const LegRecordEntry& entry, Role role) {
-  return GetLegFields(entry, role);
+Waveform FromWire(const CrankWaveformMsg& message) {
+  Waveform waveform{Role::kCrank, message.window(), message.iteration(), message.residual(), {}};
+  waveform.points.reserve(message.points().size());
+  for (const CrankPoint& point : message.points()) {
+    waveform.points.emplace_back(
+        CrankState{point.step(),
+                   point.theta_rad(),
+                   point.omega_rad_s(),
+                   point.alpha_rad_s2(),
+                   {point.q_ref_rad()[0], point.q_ref_rad()[1]},
+                   {point.q_ref_rate_rad_s()[0], point.q_ref_rate_rad_s()[1]}});
+  }
+  return waveform;
 }
-
-CrankRecordEntry ToRecordEntry(const CrankState& state) {
-  CrankRecordEntry entry;
-  SetCrankFields(entry, state);
-  return entry;
-}
-
-CrankState FromRecordEntry(const CrankRecordEntry& entry) { return GetCrankFields(entry); }
 
 }  // namespace kneecosim::dds_internal

@@ -29,6 +29,7 @@
 #include "idl/kneecosimPubSubTypes.h"
 #include "model/errors.h"
 #include "runtime/messages.h"
+#include "runtime/scenario.h"
 
 namespace kneecosim::dds_internal {
 
@@ -44,19 +45,17 @@ inline constexpr const char* kGrantTopic = "kneecosim/grant";
 inline constexpr const char* kLeftLegStateTopic = "kneecosim/left_leg/state";
 inline constexpr const char* kRightLegStateTopic = "kneecosim/right_leg/state";
 inline constexpr const char* kCrankStateTopic = "kneecosim/crank/state";
-inline constexpr const char* kLeftLegRecordTopic = "kneecosim/left_leg/record";
-inline constexpr const char* kRightLegRecordTopic = "kneecosim/right_leg/record";
-inline constexpr const char* kCrankRecordTopic = "kneecosim/crank/record";
 inline constexpr const char* kDoneTopic = "kneecosim/done";
 inline constexpr const char* kAbortTopic = "kneecosim/abort";
 
-/// The state topic a role writes (read by the participants that need it).
+/// The state topic a role writes: its waveforms (read by the other participants and the
+/// orchestrator).
 const char* StateTopic(Role role);
-/// The record topic a role writes (batches of its states, read by the orchestrator).
-const char* RecordTopic(Role role);
 
-/// Most steps in one record batch (the bound of the IDL sequence).
-inline constexpr std::size_t kMaxRecordBatch = 256;
+/// Most points in one waveform sample (the bound of the IDL sequences): a window of
+/// kMaxWindowSteps, or the left leg's history of tau / h + 1 samples.
+inline constexpr std::size_t kMaxWaveformPoints = 1001;
+static_assert(kMaxWaveformPoints >= static_cast<std::size_t>(kMaxWindowSteps));
 
 /// A process whose DDS participant is silent for this long is lost (its endpoints unmatched;
 /// SPEC: a participant notices a lost orchestrator within 2 s).
@@ -337,13 +336,11 @@ RoleId ToWire(Role role);
 /// Throws ProtocolError on an enumerator this build does not know.
 Role FromWire(RoleId role);
 
-LegStateMsg ToWire(const LegState& state, const std::string& run_id);
-LegState FromWire(const LegStateMsg& message);
-CrankStateMsg ToWire(const CrankState& state, const std::string& run_id);
-CrankState FromWire(const CrankStateMsg& message);
-LegRecordEntry ToRecordEntry(const LegState& state);
-LegState FromRecordEntry(const LegRecordEntry& entry, Role role);
-CrankRecordEntry ToRecordEntry(const CrankState& state);
-CrankState FromRecordEntry(const CrankRecordEntry& entry);
+/// A leg's waveform (every point a LegState of `waveform.role`) on the wire, and back.
+void ToWire(const Waveform& waveform, const std::string& run_id, LegWaveformMsg& message);
+/// The crank's waveform on the wire, and back.
+void ToWire(const Waveform& waveform, const std::string& run_id, CrankWaveformMsg& message);
+Waveform FromWire(const LegWaveformMsg& message);
+Waveform FromWire(const CrankWaveformMsg& message);
 
 }  // namespace kneecosim::dds_internal

@@ -46,6 +46,8 @@ struct DdsOptions {
   double join_timeout_s = 10.0;
   /// Longest wait for the inputs of one step (participant) or one trajectory row (orchestrator).
   double step_timeout_s = 10.0;
+  /// Orchestrator: at most this many simulated seconds per wall second (0: as fast as it goes).
+  double pace = 0.0;
   /// DDS Security folder (`kneecosim security init DIR`); empty: security off. With it, the
   /// process authenticates as `identity`, its topics are access-controlled and every RTPS
   /// message is encrypted; data-sharing is off (it would hand samples over unencrypted).
@@ -81,7 +83,7 @@ void ValidateSecurityOptions(const DdsOptions& options);
 inline constexpr int kAutoDiscoveryServerBasePort = 11900;
 
 /// Version of the wire protocol (equals WIRE_PROTOCOL_VERSION in idl/kneecosim.idl).
-inline constexpr std::uint32_t kProtocolVersion = 1;
+inline constexpr std::uint32_t kProtocolVersion = 2;
 
 /// Identifies the build (kneecosim version, git commit, IDL hash): the orchestrator refuses a
 /// participant of another build, whose numbers could differ in the last bit.

@@ -213,58 +213,54 @@ Decoded Decode(const StepGrantMsg& m) {
         Text("roster_crank", RosterEntry(m, 2))}}};
 }
 
-Row LegRow(const std::string& run_id, std::int64_t step, const std::string& role, double q,
-           double qdot, double drive, double kink, double kink_rate) {
-  return {Text("run_id", run_id),      Integer("step", step),
-          Text("role", role),          Number("q_rad", q),
-          Number("qdot_rad_s", qdot),  Number("drive_torque", drive),
-          Number("kink_torque", kink), Number("kink_torque_rate", kink_rate)};
-}
-
-Row CrankRow(const std::string& run_id, std::int64_t step, double theta, double omega,
-             const std::array<double, 2>& q_ref, const std::array<double, 2>& q_ref_rate) {
+Row LegRow(const std::string& run_id, std::int64_t window, std::int64_t iteration, double residual,
+           const std::string& role, const LegPoint& p) {
   return {Text("run_id", run_id),
-          Integer("step", step),
-          Number("theta_rad", theta),
-          Number("omega_rad_s", omega),
-          Number("q_ref_left_rad", q_ref[0]),
-          Number("q_ref_right_rad", q_ref[1]),
-          Number("q_ref_rate_left_rad_s", q_ref_rate[0]),
-          Number("q_ref_rate_right_rad_s", q_ref_rate[1])};
+          Integer("window", window),
+          Integer("iteration", iteration),
+          Number("residual", residual),
+          Integer("step", p.step()),
+          Text("role", role),
+          Number("q_rad", p.q_rad()),
+          Number("qdot_rad_s", p.qdot_rad_s()),
+          Number("qddot_rad_s2", p.qddot_rad_s2()),
+          Number("drive_torque", p.drive_torque()),
+          Number("kink_torque", p.kink_torque()),
+          Number("kink_torque_rate", p.kink_torque_rate())};
 }
 
-Decoded Decode(const LegStateMsg& m) {
-  const std::string run_id = GetRunId(m.run_id());
-  return {run_id,
-          m.step(),
-          RoleText(m.role()),
-          {LegRow(run_id, m.step(), RoleText(m.role()), m.q_rad(), m.qdot_rad_s(), m.drive_torque(),
-                  m.kink_torque(), m.kink_torque_rate())}};
+Row CrankRow(const std::string& run_id, std::int64_t window, std::int64_t iteration,
+             double residual, const CrankPoint& p) {
+  return {Text("run_id", run_id),
+          Integer("window", window),
+          Integer("iteration", iteration),
+          Number("residual", residual),
+          Integer("step", p.step()),
+          Number("theta_rad", p.theta_rad()),
+          Number("omega_rad_s", p.omega_rad_s()),
+          Number("alpha_rad_s2", p.alpha_rad_s2()),
+          Number("q_ref_left_rad", p.q_ref_rad()[0]),
+          Number("q_ref_right_rad", p.q_ref_rad()[1]),
+          Number("q_ref_rate_left_rad_s", p.q_ref_rate_rad_s()[0]),
+          Number("q_ref_rate_right_rad_s", p.q_ref_rate_rad_s()[1])};
 }
 
-Decoded Decode(const CrankStateMsg& m) {
-  const std::string run_id = GetRunId(m.run_id());
-  return {run_id,
-          m.step(),
-          "crank",
-          {CrankRow(run_id, m.step(), m.theta_rad(), m.omega_rad_s(), m.q_ref_rad(),
-                    m.q_ref_rate_rad_s())}};
-}
-
-Decoded Decode(const LegRecordMsg& m) {
-  Decoded decoded{GetRunId(m.run_id()), m.step(), RoleText(m.role()), {}};
-  for (const LegRecordEntry& e : m.entries()) {
-    decoded.rows.push_back(LegRow(decoded.run_id, e.step(), decoded.role, e.q_rad(), e.qdot_rad_s(),
-                                  e.drive_torque(), e.kink_torque(), e.kink_torque_rate()));
+/// A waveform sample: one row per macro point; its step is the last point's.
+Decoded Decode(const LegWaveformMsg& m) {
+  Decoded decoded{GetRunId(m.run_id()), -1, RoleText(m.role()), {}};
+  for (const LegPoint& p : m.points()) {
+    decoded.rows.push_back(
+        LegRow(decoded.run_id, m.window(), m.iteration(), m.residual(), decoded.role, p));
+    decoded.step = p.step();
   }
   return decoded;
 }
 
-Decoded Decode(const CrankRecordMsg& m) {
-  Decoded decoded{GetRunId(m.run_id()), m.step(), "crank", {}};
-  for (const CrankRecordEntry& e : m.entries()) {
-    decoded.rows.push_back(CrankRow(decoded.run_id, e.step(), e.theta_rad(), e.omega_rad_s(),
-                                    e.q_ref_rad(), e.q_ref_rate_rad_s()));
+Decoded Decode(const CrankWaveformMsg& m) {
+  Decoded decoded{GetRunId(m.run_id()), -1, "crank", {}};
+  for (const CrankPoint& p : m.points()) {
+    decoded.rows.push_back(CrankRow(decoded.run_id, m.window(), m.iteration(), m.residual(), p));
+    decoded.step = p.step();
   }
   return decoded;
 }
@@ -361,18 +357,15 @@ constexpr TopicSpec Spec(const char* name, EndpointQos qos, bool per_step) {
 }
 
 /// The one topic -> type table (README.md, "Over DDS").
-const std::array<TopicSpec, 13> kTopicTable = {{
+const std::array<TopicSpec, 10> kTopicTable = {{
     Spec<RunConfigMsgPubSubType>(kConfigTopic, kConfigQos, false),
     Spec<AnnounceMsgPubSubType>(kAnnounceTopic, kHandshakeQos, false),
     Spec<AnnounceAckMsgPubSubType>(kAnnounceAckTopic, kHandshakeQos, false),
     Spec<ReadyMsgPubSubType>(kReadyTopic, kHandshakeQos, false),
     Spec<StepGrantMsgPubSubType>(kGrantTopic, kGrantQos, false),
-    Spec<LegStateMsgPubSubType>(kLeftLegStateTopic, kStateQos, true),
-    Spec<LegStateMsgPubSubType>(kRightLegStateTopic, kStateQos, true),
-    Spec<CrankStateMsgPubSubType>(kCrankStateTopic, kStateQos, true),
-    Spec<LegRecordMsgPubSubType>(kLeftLegRecordTopic, kStateQos, true),
-    Spec<LegRecordMsgPubSubType>(kRightLegRecordTopic, kStateQos, true),
-    Spec<CrankRecordMsgPubSubType>(kCrankRecordTopic, kStateQos, true),
+    Spec<LegWaveformMsgPubSubType>(kLeftLegStateTopic, kStateQos, true),
+    Spec<LegWaveformMsgPubSubType>(kRightLegStateTopic, kStateQos, true),
+    Spec<CrankWaveformMsgPubSubType>(kCrankStateTopic, kStateQos, true),
     Spec<StepDoneMsgPubSubType>(kDoneTopic, kDoneQos, false),
     Spec<AbortMsgPubSubType>(kAbortTopic, kAbortQos, false),
 }};
@@ -384,10 +377,11 @@ const TopicSpec* FindTopic(const std::string& name) {
   return nullptr;
 }
 
+/// The waveform (state) topics: what `record` must see every sample of.
 bool IsRecordTopic(const TopicSpec& spec) {
-  return spec.name == std::string(kLeftLegRecordTopic) ||
-         spec.name == std::string(kRightLegRecordTopic) ||
-         spec.name == std::string(kCrankRecordTopic);
+  return spec.name == std::string(kLeftLegStateTopic) ||
+         spec.name == std::string(kRightLegStateTopic) ||
+         spec.name == std::string(kCrankStateTopic);
 }
 
 /// The QoS of a passive reader: the project's durability and history, but BEST_EFFORT and

@@ -13,6 +13,7 @@
 #include "config/scenario_loader.h"
 #include "dds/bus.h"
 #include "runtime/trajectory.h"
+#include "runtime/window_driver.h"
 
 namespace kneecosim {
 
@@ -47,7 +48,7 @@ struct DdsOrchestrator::Impl {
   Impl(const DdsOptions& options_in, const Scenario& scenario_in, std::int64_t window)
       : options(options_in),
         scenario(scenario_in),
-        grant_window(std::max<std::int64_t>(window, 1)),
+        grant_lead(std::max<std::int64_t>(window, 1)),
         domain(options, "kneecosim-orchestrator"),
         config_writer(domain, kConfigTopic, kConfigQos),
         ack_writer(domain, kAnnounceAckTopic, kHandshakeQos, Notifier()),
@@ -59,14 +60,14 @@ struct DdsOrchestrator::Impl {
         done_reader(domain, kDoneTopic, kDoneQos, [this](const StepDoneMsg& m) { OnDone(m); }),
         abort_reader(domain, kAbortTopic, kAbortQos, [this](const AbortMsg& m) { OnAbort(m); }),
         left_reader(
-            domain, kLeftLegRecordTopic, kStateQos,
-            [this](const LegRecordMsg& m, const WriterId& w) { OnRecord(m, w); }, Notifier()),
+            domain, kLeftLegStateTopic, kStateQos,
+            [this](const LegWaveformMsg& m, const WriterId& w) { OnRecord(m, w); }, Notifier()),
         right_reader(
-            domain, kRightLegRecordTopic, kStateQos,
-            [this](const LegRecordMsg& m, const WriterId& w) { OnRecord(m, w); }, Notifier()),
+            domain, kRightLegStateTopic, kStateQos,
+            [this](const LegWaveformMsg& m, const WriterId& w) { OnRecord(m, w); }, Notifier()),
         crank_reader(
-            domain, kCrankRecordTopic, kStateQos,
-            [this](const CrankRecordMsg& m, const WriterId& w) { OnRecord(m, w); }, Notifier()) {
+            domain, kCrankStateTopic, kStateQos,
+            [this](const CrankWaveformMsg& m, const WriterId& w) { OnRecord(m, w); }, Notifier()) {
     RunConfigMsg config;
     SetRunId(config.run_id(), options.run_id);
     config.step(-1);
@@ -144,19 +145,22 @@ struct DdsOrchestrator::Impl {
     changed.notify_all();
   }
 
-  void OnRecord(const LegRecordMsg& m, const WriterId& writer) {
-    const Role role = FromWire(m.role());
+  template <class Message>
+  void OnRecord(const Message& m, const WriterId& writer) {
     std::lock_guard lock(mutex);
-    if (!OursLocked(m.run_id()) || UnknownWriterLocked(role, writer)) return;
-    for (const LegRecordEntry& entry : m.entries()) inbox.push_back(FromRecordEntry(entry, role));
-    Recorded(role, m.step());
-  }
-
-  void OnRecord(const CrankRecordMsg& m, const WriterId& writer) {
-    std::lock_guard lock(mutex);
-    if (!OursLocked(m.run_id()) || UnknownWriterLocked(Role::kCrank, writer)) return;
-    for (const CrankRecordEntry& entry : m.entries()) inbox.push_back(FromRecordEntry(entry));
-    Recorded(Role::kCrank, m.step());
+    if (!OursLocked(m.run_id())) return;
+    Waveform waveform;
+    try {
+      waveform = FromWire(m);
+    } catch (const ProtocolError&) {
+      ++unknown_writer_samples;
+      return;
+    }
+    if (UnknownWriterLocked(waveform.role, writer)) return;
+    const Role role = waveform.role;
+    const std::int64_t last = waveform.points.empty() ? -1 : StepOf(waveform.points.back());
+    inbox.push_back(std::move(waveform));
+    Recorded(role, last);
   }
 
   /// `role` has sent its states up to `step` (lock held).
@@ -176,7 +180,7 @@ struct DdsOrchestrator::Impl {
 
   // ---- The main thread.
 
-  const Reader<LegRecordMsgPubSubType>* LegReader(Role role) const {
+  const Reader<LegWaveformMsgPubSubType>* LegReader(Role role) const {
     return role == Role::kLeftLeg ? &left_reader : &right_reader;
   }
   /// A joined participant whose record writer left before it was done (lock held).
@@ -277,7 +281,7 @@ struct DdsOrchestrator::Impl {
     for (const Role role : kAllRoles) {
       const int matched =
           role == Role::kCrank ? crank_reader.matched() : LegReader(role)->matched();
-      if (matched < 1) return fmt::format("reader of {} has no writer", RecordTopic(role));
+      if (matched < 1) return fmt::format("reader of {} has no writer", StateTopic(role));
     }
     if (grant_writer.matched() < 3) {
       return fmt::format("writer of {} has {} of 3 readers", kGrantTopic, grant_writer.matched());
@@ -289,8 +293,7 @@ struct DdsOrchestrator::Impl {
       const bool record_matched = role == Role::kCrank ? crank_reader.MatchedWith(process)
                                                        : LegReader(role)->MatchedWith(process);
       if (!record_matched) {
-        return fmt::format("reader of {} has not matched the {}", RecordTopic(role),
-                           RoleName(role));
+        return fmt::format("reader of {} has not matched the {}", StateTopic(role), RoleName(role));
       }
       if (!grant_writer.MatchedWith(process)) {
         return fmt::format("writer of {} has not matched the {}", kGrantTopic, RoleName(role));
@@ -347,56 +350,76 @@ struct DdsOrchestrator::Impl {
   SteppingStats Step(const RowSink& sink, const ProgressCallback& progress) {
     const std::int64_t step_count = scenario.StepCount();
     const std::int64_t last_step = step_count - 1;
-    TrajectoryAssembler assembler(scenario, sink);
+    const CouplingPlan plan(scenario);
+    WindowRecorder recorder(scenario, plan, sink);
+    // Grant at least three windows ahead: a participant that reads only converged windows (the
+    // right leg on the tau link) may work a window behind the others.
+    const std::int64_t lead = std::max(grant_lead, 3 * scenario.WindowSteps());
     const auto start = Clock::now();
-    std::int64_t granted = std::min(grant_window - 1, last_step);
+    const auto paced = [&](std::int64_t wanted) {
+      if (options.pace <= 0.0) return wanted;
+      const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+      return std::min(wanted, PacedGrant(scenario, options.pace, elapsed) - 1);
+    };
+    std::int64_t granted = paced(std::min(lead - 1, last_step));
     Grant(granted);
     std::int64_t reported = 0;
     auto progress_deadline = Clock::now() + Seconds(options.step_timeout_s);
-    std::vector<Sample> arrived;
+    std::vector<Waveform> arrived;
     std::unique_lock lock(mutex);
     while (true) {
       arrived.swap(inbox);
       std::deque<Announcement> pending;
       pending.swap(announces);
       lock.unlock();
-      const std::int64_t before = assembler.next_step();
-      for (const Sample& sample : arrived) assembler.Add(sample);
+      const std::int64_t before = recorder.next_row();
+      const int iteration_before = recorder.iteration();
+      for (const Waveform& waveform : arrived) recorder.Add(waveform);
       arrived.clear();
       if (!pending.empty()) HandleAnnouncements(std::move(pending), false);
-      const std::int64_t next = assembler.next_step();
-      if (next != before) progress_deadline = Clock::now() + Seconds(options.step_timeout_s);
-      if (next > step_count) break;
-      // Keep the grant a window ahead of the last complete row; regrant every half window so
-      // the grant costs one sample per window/2 steps.
-      if (granted < last_step && next - 1 + grant_window / 2 >= granted) {
-        granted = std::min(next - 1 + grant_window, last_step);
-        Grant(granted);
+      const std::int64_t next = recorder.next_row();
+      if (next != before || recorder.iteration() != iteration_before) {
+        progress_deadline = Clock::now() + Seconds(options.step_timeout_s);
       }
-      if (progress && next - reported >= 256) {
+      if (recorder.done()) break;
+      // Keep the grant `lead` steps ahead of the last complete row; regrant every half lead so
+      // the grant costs one sample per lead/2 steps.
+      if (granted < last_step && next - 1 + lead / 2 >= granted) {
+        const std::int64_t wanted = paced(std::min(next - 1 + lead, last_step));
+        if (wanted > granted) {
+          granted = wanted;
+          Grant(granted);
+        }
+      }
+      if (progress && (next - reported >= 256 || next > step_count)) {
         reported = next;
-        progress(next);
+        progress({std::max<std::int64_t>(next - 1, 0), recorder.window(), recorder.iteration()});
       }
       lock.lock();
       complete_rows = next;
       ThrowIfOver();
-      wake_row = granted < last_step ? std::max(next, granted - grant_window / 2 + 1) : step_count;
+      wake_row = granted < last_step ? std::max(next, granted - lead / 2 + 1) : step_count;
       const std::uint64_t seen = events;
-      if (!changed.wait_until(lock, progress_deadline,
+      // Paced: wake up for the next grant's wall time as well.
+      auto wake_at = progress_deadline;
+      if (options.pace > 0.0 && granted < last_step) {
+        const double next_s =
+            static_cast<double>(granted + 2) * scenario.cosim.step_s / options.pace;
+        wake_at = std::min(wake_at, start + std::chrono::duration_cast<Clock::duration>(
+                                                std::chrono::duration<double>(next_s)));
+        progress_deadline = std::max(progress_deadline, wake_at + Seconds(options.step_timeout_s));
+      }
+      if (!changed.wait_until(lock, wake_at,
                               [&] { return events != seen || stop_reason || abort_reason; }) &&
-          inbox.empty()) {
-        std::vector<std::string> missing;
-        for (const Role role : kAllRoles) {
-          const auto it = latest_step.find(role);
-          if (it == latest_step.end() || it->second < next) missing.push_back(RoleName(role));
-        }
-        throw ProtocolError(
-            fmt::format("no progress for {} s in run {}: trajectory row {} lacks the sample of {}",
-                        options.step_timeout_s, options.run_id, next, fmt::join(missing, ", ")));
+          inbox.empty() && Clock::now() >= progress_deadline) {
+        throw ProtocolError(fmt::format("no progress for {} s in run {}: {}",
+                                        options.step_timeout_s, options.run_id,
+                                        recorder.Missing()));
       }
     }
     const std::chrono::duration<double> elapsed = Clock::now() - start;
-    if (progress) progress(step_count);
+    if (progress) progress({step_count, recorder.window(), recorder.iteration()});
+    const SchemeStats scheme_stats = recorder.stats();
 
     // Every row is in; the participants' done only confirms they ended their loop.
     lock.lock();
@@ -410,7 +433,7 @@ struct DdsOrchestrator::Impl {
                  "kneecosim-orchestrator: warning: every row recorded, but no done from {}\n",
                  fmt::join(missing, ", "));
     }
-    return {step_count, elapsed.count()};
+    return {step_count, elapsed.count(), scheme_stats};
   }
 
   void Abort(const std::string& reason) {
@@ -440,7 +463,7 @@ struct DdsOrchestrator::Impl {
 
   const DdsOptions options;
   const Scenario scenario;
-  const std::int64_t grant_window;
+  const std::int64_t grant_lead;
   std::map<Role, JoinedParticipant> joined;  // main thread only
   std::int64_t grants = 0;                   // main thread only
 
@@ -451,7 +474,7 @@ struct DdsOrchestrator::Impl {
   std::deque<Announcement> announces;
   std::set<std::pair<Role, std::string>> ready;
   std::set<Role> done;
-  std::vector<Sample> inbox;
+  std::vector<Waveform> inbox;
   std::map<Role, std::int64_t> latest_step;
   std::int64_t wake_row = 0;
   std::optional<std::string> abort_reason, stop_reason;
@@ -471,16 +494,16 @@ struct DdsOrchestrator::Impl {
   Reader<ReadyMsgPubSubType> ready_reader;
   Reader<StepDoneMsgPubSubType> done_reader;
   Reader<AbortMsgPubSubType> abort_reader;
-  // The record topics: every participant's states, in batches.
-  Reader<LegRecordMsgPubSubType> left_reader;
-  Reader<LegRecordMsgPubSubType> right_reader;
-  Reader<CrankRecordMsgPubSubType> crank_reader;
+  // The state topics: every participant's waveforms, the converged ones recorded.
+  Reader<LegWaveformMsgPubSubType> left_reader;
+  Reader<LegWaveformMsgPubSubType> right_reader;
+  Reader<CrankWaveformMsgPubSubType> crank_reader;
 };
 
 DdsOrchestrator::DdsOrchestrator(const DdsOptions& options, const Scenario& scenario,
-                                 std::int64_t grant_window) {
+                                 std::int64_t grant_lead) {
   ValidateRunId(options.run_id);
-  impl_ = std::make_unique<Impl>(options, scenario, grant_window);
+  impl_ = std::make_unique<Impl>(options, scenario, grant_lead);
 }
 
 DdsOrchestrator::~DdsOrchestrator() = default;

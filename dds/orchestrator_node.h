@@ -4,7 +4,7 @@
 /// exactly one participant per role (checking protocol version and build id), waits until all
 /// three are ready, then grants steps a window ahead and records the state samples into
 /// trajectory rows. It is not on the critical path: participants advance as soon as they hold
-/// their inputs, and the orchestrator only keeps the grant `grant_window` steps ahead of the
+/// their inputs, and the orchestrator only keeps the grant `grant_lead` steps ahead of the
 /// last complete row.
 
 #include <cstdint>
@@ -45,7 +45,7 @@ struct OrchestratorCounters {
 class DdsOrchestrator {
  public:
   /// Creates the DDS entities and publishes the run configuration. `options.run_id` must be set.
-  DdsOrchestrator(const DdsOptions& options, const Scenario& scenario, std::int64_t grant_window);
+  DdsOrchestrator(const DdsOptions& options, const Scenario& scenario, std::int64_t grant_lead);
   ~DdsOrchestrator();
   DdsOrchestrator(const DdsOrchestrator&) = delete;
   DdsOrchestrator& operator=(const DdsOrchestrator&) = delete;

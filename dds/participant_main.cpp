@@ -80,23 +80,24 @@ class FaultInjectingParticipant final : public Participant {
                             FaultInjection fault)
       : inner_(std::move(inner)), step_s_(scenario.cosim.step_s), fault_(fault) {}
   Role role() const override { return inner_->role(); }
-  std::vector<InputKey> InitialInputs() const override { return inner_->InitialInputs(); }
-  std::vector<Sample> Initialize(const InputStore& inputs) override {
+  std::vector<SampleKey> InitialInputs() const override { return inner_->InitialInputs(); }
+  std::vector<Sample> Initialize(const WaveformStore& inputs) override {
     return inner_->Initialize(inputs);
   }
-  std::vector<InputKey> RequiredInputs(std::int64_t step) const override {
-    return inner_->RequiredInputs(step);
+  std::vector<SampleKey> ConvergedInputs(const WindowSpan& span) const override {
+    return inner_->ConvergedInputs(span);
   }
-  std::vector<Sample> Step(std::int64_t step, const InputStore& inputs) override {
-    std::vector<Sample> outputs = inner_->Step(step, inputs);
-    if (step != fault_.step) return outputs;
+  std::vector<Sample> Integrate(const WindowInputs& inputs) override {
+    std::vector<Sample> outputs = inner_->Integrate(inputs);
     for (Sample& sample : outputs) {
+      const std::int64_t step = StepOf(sample);
+      if (step != fault_.step + 1) continue;
       double& first = std::holds_alternative<LegState>(sample)
                           ? std::get<LegState>(sample).q_rad
                           : std::get<CrankState>(sample).theta_rad;
       first = fault_.value;
       const double state[] = {first};
-      CheckFiniteState(role(), step + 1, static_cast<double>(step + 1) * step_s_, state);
+      CheckFiniteState(role(), step, static_cast<double>(step) * step_s_, state);
     }
     return outputs;
   }

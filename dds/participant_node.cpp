@@ -26,11 +26,6 @@ namespace {
 constexpr std::chrono::milliseconds kResendPeriod{200};
 /// How long a finishing participant waits for its last samples to be acknowledged.
 constexpr std::chrono::milliseconds kFinalAckTimeout{5000};
-/// A step beyond any run: "not waiting for a grant".
-constexpr std::int64_t kNoStep = std::numeric_limits<std::int64_t>::max();
-/// Steps per record batch: the orchestrator receives one sample per batch, not one per step.
-constexpr std::size_t kRecordBatch = 32;
-static_assert(kRecordBatch <= kMaxRecordBatch);
 
 std::chrono::milliseconds Seconds(double seconds) {
   return std::chrono::milliseconds(static_cast<std::int64_t>(seconds * 1000.0));
@@ -57,28 +52,14 @@ struct ReceivedConfig {
   std::string scenario_json;
 };
 
-/// The roles whose state a role reads.
-std::vector<Role> InputRoles(Role role) {
-  switch (role) {
-    case Role::kLeftLeg:
-      return {Role::kCrank};
-    case Role::kRightLeg:
-      return {Role::kLeftLeg, Role::kCrank};
-    case Role::kCrank:
-      return {Role::kLeftLeg, Role::kRightLeg};
-  }
-  return {};
-}
-
-/// The roles that read a role's state (the orchestrator reads the record topic instead).
-std::vector<Role> StateReaderRoles(Role role) {
-  std::vector<Role> readers;
+/// Every other role: a participant reads the waveforms of both others (their samples, or only
+/// their residuals, for the convergence decision), and both read its own.
+std::vector<Role> OtherRoles(Role role) {
+  std::vector<Role> others;
   for (const Role other : kAllRoles) {
-    if (other == role) continue;
-    const std::vector<Role> inputs = InputRoles(other);
-    if (std::find(inputs.begin(), inputs.end(), role) != inputs.end()) readers.push_back(other);
+    if (other != role) others.push_back(other);
   }
-  return readers;
+  return others;
 }
 
 }  // namespace
@@ -103,30 +84,25 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
             Notifier()),
         abort_reader(domain, kAbortTopic, kAbortQos, [this](const AbortMsg& m) { OnAbort(m); }) {
     if (role == Role::kCrank) {
-      crank_writer = std::make_unique<Writer<CrankStateMsgPubSubType>>(domain, StateTopic(role),
-                                                                       kStateQos, Notifier());
-      crank_record_writer = std::make_unique<Writer<CrankRecordMsgPubSubType>>(
-          domain, RecordTopic(role), kStateQos, Notifier());
+      crank_writer = std::make_unique<Writer<CrankWaveformMsgPubSubType>>(domain, StateTopic(role),
+                                                                          kStateQos, Notifier());
     } else {
-      leg_writer = std::make_unique<Writer<LegStateMsgPubSubType>>(domain, StateTopic(role),
-                                                                   kStateQos, Notifier());
-      leg_record_writer = std::make_unique<Writer<LegRecordMsgPubSubType>>(
-          domain, RecordTopic(role), kStateQos, Notifier());
-      leg_record.role(ToWire(role));
+      leg_writer = std::make_unique<Writer<LegWaveformMsgPubSubType>>(domain, StateTopic(role),
+                                                                      kStateQos, Notifier());
     }
-    for (const Role input : InputRoles(role)) {
+    for (const Role input : OtherRoles(role)) {
       if (input == Role::kCrank) {
-        crank_reader = std::make_unique<Reader<CrankStateMsgPubSubType>>(
+        crank_reader = std::make_unique<Reader<CrankWaveformMsgPubSubType>>(
             domain, StateTopic(input), kStateQos,
-            [this](const CrankStateMsg& m, const WriterId& writer) {
-              OnState(GetRunId(m.run_id()), FromWire(m), writer);
+            [this](const CrankWaveformMsg& m, const WriterId& writer) {
+              OnState(GetRunId(m.run_id()), m, writer);
             },
             Notifier());
       } else {
-        leg_readers[input] = std::make_unique<Reader<LegStateMsgPubSubType>>(
+        leg_readers[input] = std::make_unique<Reader<LegWaveformMsgPubSubType>>(
             domain, StateTopic(input), kStateQos,
-            [this](const LegStateMsg& m, const WriterId& writer) {
-              OnState(GetRunId(m.run_id()), FromWire(m), writer);
+            [this](const LegWaveformMsg& m, const WriterId& writer) {
+              OnState(GetRunId(m.run_id()), m, writer);
             },
             Notifier());
       }
@@ -183,12 +159,12 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
         std::copy(first, first + writer.size(), writer.begin());
       }
       // Samples that came before the roster: keep those of the run's own writers.
-      std::vector<std::pair<Sample, WriterId>> unverified;
+      std::vector<std::pair<Waveform, WriterId>> unverified;
       unverified.swap(unverified_samples);
-      for (auto& [sample, writer] : unverified) AcceptLocked(std::move(sample), writer);
+      for (auto& [waveform, writer] : unverified) AcceptLocked(std::move(waveform), writer);
       changed.notify_all();
     }
-    if (granted_until_step >= awaited_grant) changed.notify_all();
+    changed.notify_all();
   }
 
   void OnAbort(const AbortMsg& m) {
@@ -201,36 +177,37 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
     changed.notify_all();
   }
 
-  void OnState(const std::string& sample_run_id, Sample sample, const WriterId& writer) {
+  template <class Message>
+  void OnState(const std::string& sample_run_id, const Message& message, const WriterId& writer) {
     std::lock_guard lock(mutex);
     if (run_id.empty() || sample_run_id != run_id) {
       ++foreign_samples;
       return;
     }
-    if (!roster) {
-      // Before the first grant the run's writers are not known yet: hold the sample.
-      unverified_samples.emplace_back(std::move(sample), writer);
+    Waveform waveform;
+    try {
+      waveform = FromWire(message);
+    } catch (const ProtocolError&) {
+      ++unknown_writer_samples;  // an enumerator this build does not know
       return;
     }
-    AcceptLocked(std::move(sample), writer);
+    if (!roster) {
+      // Before the first grant the run's writers are not known yet: hold the sample.
+      unverified_samples.emplace_back(std::move(waveform), writer);
+      return;
+    }
+    AcceptLocked(std::move(waveform), writer);
   }
 
-  /// A state sample of this run (lock held): into the inbox if its writer is the accepted
+  /// A waveform of this run (lock held): into the inbox if its writer is the accepted
   /// participant of its role, else ignored and counted.
-  void AcceptLocked(Sample sample, const WriterId& writer) {
-    if ((*roster)[static_cast<std::size_t>(RoleOf(sample))] != writer) {
+  void AcceptLocked(Waveform waveform, const WriterId& writer) {
+    if ((*roster)[static_cast<std::size_t>(waveform.role)] != writer) {
       ++unknown_writer_samples;
       return;
     }
-    const InputKey key{RoleOf(sample), StepOf(sample)};
-    inbox.push_back(std::move(sample));
-    // Wake the stepping thread only for the last input it waits for: on two cores every
-    // needless wake-up is a context switch taken from the critical path.
-    const auto it = std::find(awaited.begin(), awaited.end(), key);
-    if (it != awaited.end()) {
-      awaited.erase(it);
-      if (awaited.empty()) changed.notify_all();
-    }
+    inbox.push_back(std::move(waveform));
+    changed.notify_all();
   }
 
   // ---- The main thread.
@@ -315,15 +292,13 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
 
   /// The first endpoint that has not matched every peer it needs, or "" when all have.
   std::string Unmatched() const {
-    const int expected = static_cast<int>(StateReaderRoles(role).size());
+    // Both other participants and the orchestrator read this role's waveforms.
+    const int expected = static_cast<int>(OtherRoles(role).size()) + 1;
     const int state_readers = leg_writer ? leg_writer->matched() : crank_writer->matched();
     if (state_readers < expected) {
       return fmt::format("writer of {} has {} of {} readers", StateTopic(role), state_readers,
                          expected);
     }
-    const int record_readers =
-        leg_record_writer ? leg_record_writer->matched() : crank_record_writer->matched();
-    if (record_readers < 1) return fmt::format("writer of {} has no reader", RecordTopic(role));
     if (crank_reader && crank_reader->matched() < 1) {
       return fmt::format("reader of {} has no writer", crank_reader->topic());
     }
@@ -335,11 +310,10 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
     // Counts can be met by an observer or by another run's orchestrator on the domain: the
     // endpoints towards the orchestrator must have matched the one that accepted us.
     if (orchestrator) {
-      const bool record_matched = leg_record_writer
-                                      ? leg_record_writer->MatchedWith(*orchestrator)
-                                      : crank_record_writer->MatchedWith(*orchestrator);
-      if (!record_matched) {
-        return fmt::format("writer of {} has not matched the orchestrator", RecordTopic(role));
+      const bool state_matched = leg_writer ? leg_writer->MatchedWith(*orchestrator)
+                                            : crank_writer->MatchedWith(*orchestrator);
+      if (!state_matched) {
+        return fmt::format("writer of {} has not matched the orchestrator", StateTopic(role));
       }
       if (!grant_reader.MatchedWith(*orchestrator)) {
         return fmt::format("reader of {} has not matched the orchestrator", kGrantTopic);
@@ -355,7 +329,7 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
   /// run's own peer, or "". State is VOLATILE: published before the peer's reader matched, it
   /// would be lost to it.
   std::string UnmatchedPeers() const {
-    for (const Role reader : StateReaderRoles(role)) {
+    for (const Role reader : OtherRoles(role)) {
       const ParticipantId& peer = (*roster)[static_cast<std::size_t>(reader)];
       const bool matched =
           leg_writer ? leg_writer->MatchedWith(peer) : crank_writer->MatchedWith(peer);
@@ -364,7 +338,7 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
                            RoleName(reader));
       }
     }
-    for (const Role input : InputRoles(role)) {
+    for (const Role input : OtherRoles(role)) {
       const ParticipantId& peer = (*roster)[static_cast<std::size_t>(input)];
       const bool matched = input == Role::kCrank ? crank_reader->MatchedWith(peer)
                                                  : leg_readers.at(input)->MatchedWith(peer);
@@ -423,86 +397,39 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
 
   // ---- ParticipantEndpoint
 
-  void Publish(std::span<const Sample> samples) override {
-    for (const Sample& sample : samples) {
-      const std::int64_t step = StepOf(sample);
-      std::size_t batched = 0;
-      if (const auto* leg = std::get_if<LegState>(&sample)) {
-        LegStateMsg message = ToWire(*leg, run_id);
-        leg_writer->Write(message);
-        if (step >= 0) leg_record.entries().push_back(ToRecordEntry(*leg));
-        batched = leg_record.entries().size();
-      } else {
-        const auto& crank = std::get<CrankState>(sample);
-        CrankStateMsg message = ToWire(crank, run_id);
-        crank_writer->Write(message);
-        if (step >= 0) crank_record.entries().push_back(ToRecordEntry(crank));
-        batched = crank_record.entries().size();
-      }
-      last_published_step = step;
-      if (batched >= kRecordBatch || step >= step_count) FlushRecord();
+  void Publish(const Waveform& waveform) override {
+    if (waveform.role == Role::kCrank) {
+      ToWire(waveform, run_id, crank_message);
+      crank_writer->Write(crank_message);
+    } else {
+      ToWire(waveform, run_id, leg_message);
+      leg_writer->Write(leg_message);
     }
+    if (!waveform.points.empty()) last_published_step = StepOf(waveform.points.back());
   }
 
-  bool RecordPending() const {
-    return !leg_record.entries().empty() || !crank_record.entries().empty();
-  }
-
-  /// Sends the batched states to the orchestrator (main thread, `mutex` not held).
-  void FlushRecord() {
-    if (leg_record_writer && !leg_record.entries().empty()) {
-      SetRunId(leg_record.run_id(), run_id);
-      leg_record.step(leg_record.entries().back().step());
-      leg_record_writer->Write(leg_record);
-      leg_record.entries().clear();
-    }
-    if (crank_record_writer && !crank_record.entries().empty()) {
-      SetRunId(crank_record.run_id(), run_id);
-      crank_record.step(crank_record.entries().back().step());
-      crank_record_writer->Write(crank_record);
-      crank_record.entries().clear();
-    }
-  }
-
-  void AwaitInputs(std::int64_t step, std::span<const InputKey> keys, InputStore& store) override {
+  std::int64_t AwaitChange(
+      WaveformStore& store,
+      const std::function<std::string(std::int64_t granted)>& waiting) override {
     const auto deadline = Clock::now() + Seconds(options.step_timeout_s);
-    std::vector<Sample> arrived;
+    std::vector<Waveform> arrived;
     std::unique_lock lock(mutex);
     while (true) {
-      arrived.swap(inbox);
-      for (const Sample& sample : arrived) store.Insert(sample);
-      arrived.clear();
       ThrowIfOver();
-      awaited.clear();
-      for (const InputKey& key : keys) {
-        if (!store.Contains(key)) awaited.push_back(key);
-      }
-      if (granted_until_step >= step && awaited.empty()) return;
-      if (granted_until_step < step && RecordPending()) {
-        // The orchestrator grants further once it has recorded these steps.
+      if (!inbox.empty() || granted_until_step != seen_grant) {
+        arrived.swap(inbox);
+        seen_grant = granted_until_step;
         lock.unlock();
-        FlushRecord();
-        lock.lock();
-        continue;
+        for (const Waveform& waveform : arrived) store.Insert(waveform);
+        return seen_grant;
       }
-      awaited_grant = step;
       const bool woken = changed.wait_until(lock, deadline, [&] {
-        return (awaited.empty() && granted_until_step >= step) || stop_reason || abort_reason ||
+        return !inbox.empty() || granted_until_step != seen_grant || stop_reason || abort_reason ||
                OrchestratorLost();
       });
       if (woken) continue;
-      for (const Sample& sample : inbox) store.Insert(sample);
-      inbox.clear();
-      awaited.clear();
-      awaited_grant = kNoStep;
-      if (granted_until_step >= step && store.ContainsAll(keys)) return;
-      const std::optional<InputKey> missing = store.FirstMissing(keys);
-      throw ProtocolError(
-          fmt::format("{}: waited {} s for step {} of run {}: missing {}", RoleName(role),
-                      options.step_timeout_s, step, run_id,
-                      missing ? DescribeKey(*missing)
-                              : fmt::format("the orchestrator's grant (granted until step {})",
-                                            granted_until_step)));
+      throw ProtocolError(fmt::format("{}: waited {} s in run {} for {}", RoleName(role),
+                                      options.step_timeout_s, run_id, waiting(seen_grant)));
     }
   }
 
@@ -545,22 +472,19 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
   std::string run_id;
   std::int64_t granted_until_step = -2;
   std::optional<std::string> abort_reason, stop_reason;
-  std::vector<Sample> inbox;
-  // What the stepping thread waits for: the inputs still missing and the step to be granted.
-  std::vector<InputKey> awaited;
-  std::int64_t awaited_grant = kNoStep;
+  std::vector<Waveform> inbox;
   std::int64_t foreign_samples = 0;
   std::int64_t unknown_writer_samples = 0;
   /// The accepted participant of each role (from the first grant), indexed by Role.
   std::optional<std::array<WriterId, 3>> roster;
   /// The participant of the orchestrator that accepted this process (from its acknowledgement).
   std::optional<ParticipantId> orchestrator;
-  std::vector<std::pair<Sample, WriterId>> unverified_samples;
+  std::vector<std::pair<Waveform, WriterId>> unverified_samples;
   // Main thread only.
   std::int64_t last_published_step = -1;
-  std::int64_t step_count = 0;
-  LegRecordMsg leg_record;
-  CrankRecordMsg crank_record;
+  std::int64_t seen_grant = -2;  ///< the grant AwaitChange last returned
+  LegWaveformMsg leg_message;    ///< reused: a waveform sample is up to 1001 points
+  CrankWaveformMsg crank_message;
 
   // DDS entities: declared after the state their listeners touch, so they are destroyed first
   // and no listener runs on destroyed state.
@@ -569,16 +493,14 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
   Writer<ReadyMsgPubSubType> ready_writer;
   Writer<StepDoneMsgPubSubType> done_writer;
   Writer<AbortMsgPubSubType> abort_writer;
-  std::unique_ptr<Writer<LegStateMsgPubSubType>> leg_writer;
-  std::unique_ptr<Writer<CrankStateMsgPubSubType>> crank_writer;
-  std::unique_ptr<Writer<LegRecordMsgPubSubType>> leg_record_writer;
-  std::unique_ptr<Writer<CrankRecordMsgPubSubType>> crank_record_writer;
+  std::unique_ptr<Writer<LegWaveformMsgPubSubType>> leg_writer;
+  std::unique_ptr<Writer<CrankWaveformMsgPubSubType>> crank_writer;
   Reader<AnnounceAckMsgPubSubType> ack_reader;
   Reader<RunConfigMsgPubSubType> config_reader;
   Reader<StepGrantMsgPubSubType> grant_reader;
   Reader<AbortMsgPubSubType> abort_reader;
-  std::map<Role, std::unique_ptr<Reader<LegStateMsgPubSubType>>> leg_readers;
-  std::unique_ptr<Reader<CrankStateMsgPubSubType>> crank_reader;
+  std::map<Role, std::unique_ptr<Reader<LegWaveformMsgPubSubType>>> leg_readers;
+  std::unique_ptr<Reader<CrankWaveformMsgPubSubType>> crank_reader;
 };
 
 DdsParticipantNode::DdsParticipantNode(Role role, const DdsOptions& options)
@@ -610,9 +532,8 @@ ParticipantRunSummary DdsParticipantNode::Run(const ParticipantFactory& factory)
                                       impl.run_id, config.step_count, scenario.StepCount()));
     }
     std::unique_ptr<Participant> participant = factory(scenario);
-    impl.step_count = config.step_count;
     impl.AwaitStart();
-    RunParticipant(*participant, impl, config.step_count);
+    RunParticipant(*participant, impl, scenario);
 
     StepDoneMsg done;
     SetRunId(done.run_id(), impl.run_id);
@@ -627,10 +548,6 @@ ParticipantRunSummary DdsParticipantNode::Run(const ParticipantFactory& factory)
     // Every state sample must reach its readers before this process exits.
     if (impl.leg_writer) impl.leg_writer->WaitForAcknowledgments(kFinalAckTimeout);
     if (impl.crank_writer) impl.crank_writer->WaitForAcknowledgments(kFinalAckTimeout);
-    if (impl.leg_record_writer) impl.leg_record_writer->WaitForAcknowledgments(kFinalAckTimeout);
-    if (impl.crank_record_writer) {
-      impl.crank_record_writer->WaitForAcknowledgments(kFinalAckTimeout);
-    }
     impl.done_writer.WaitForAcknowledgments(kFinalAckTimeout);
     std::lock_guard lock(impl.mutex);
     return {impl.run_id, config.step_count, impl.foreign_samples, impl.unknown_writer_samples};

@@ -8,46 +8,77 @@ namespace kneecosim {
 
 LeftLegParticipant::LeftLegParticipant(const Scenario& scenario)
     : scenario_(scenario),
-      pedal_(scenario_, model::Side::kLeft),
+      plan_(scenario_),
+      pedal_(scenario_, plan_, model::Side::kLeft),
       integrator_(
           "left_leg", 2,
           [this](double t, std::span<const double> y, std::span<double> ydot) {
-            const double drive =
-                scenario_.left_drive_gain * model::EvaluateTorqueDrive(scenario_.drive, t).torque;
             ydot[0] = y[1];
-            ydot[1] = model::KneeAcceleration(scenario_.knee, y[0], y[1], drive,
-                                              pedal_.CleatTorque(t, y[0], y[1]));
+            ydot[1] = Acceleration(t, y[0], y[1]);
           },
           scenario.cosim.tolerances) {}
 
-LegState LeftLegParticipant::MakeSample(std::int64_t step, double q, double qdot) const {
-  const model::TorqueSample drive =
-      model::EvaluateTorqueDrive(scenario_.drive, scenario_.TimeAt(step));
-  return LegState{
-      Role::kLeftLeg,   step, q, qdot, scenario_.left_drive_gain * drive.torque, drive.torque,
-      drive.torque_rate};
+double LeftLegParticipant::Acceleration(double t, double q, double qdot) const {
+  const double drive =
+      scenario_.left_drive_gain * model::EvaluateTorqueDrive(scenario_.drive, t).torque;
+  return model::KneeAcceleration(scenario_.knee, q, qdot, drive, pedal_.CleatTorque(t, q, qdot));
 }
 
-std::vector<Sample> LeftLegParticipant::Initialize(const InputStore&) {
+LegState LeftLegParticipant::MakeSample(std::int64_t step, double q, double qdot,
+                                        double qddot) const {
+  const model::TorqueSample drive =
+      model::EvaluateTorqueDrive(scenario_.drive, scenario_.TimeAt(step));
+  return LegState{Role::kLeftLeg,
+                  step,
+                  q,
+                  qdot,
+                  qddot,
+                  scenario_.left_drive_gain * drive.torque,
+                  drive.torque,
+                  drive.torque_rate};
+}
+
+std::vector<Sample> LeftLegParticipant::Initialize(const WaveformStore&) {
   const KneeInitial initial = ResolveKneeInitial(scenario_, model::Side::kLeft);
-  const std::array<double, 2> y0 = {initial.q_rad, initial.qdot_rad_s};
-  integrator_.Reinitialize(0.0, y0);
   std::vector<Sample> samples;
   // History before t = 0: the leg rests in its initial state; T(t_j) at negative t_j.
-  for (std::int64_t j = -scenario_.DelaySteps(); j <= 0; ++j) {
-    samples.emplace_back(MakeSample(j, initial.q_rad, initial.qdot_rad_s));
+  for (std::int64_t j = -scenario_.DelaySteps(); j < 0; ++j) {
+    samples.emplace_back(MakeSample(j, initial.q_rad, initial.qdot_rad_s, 0.0));
   }
+  // q''(0), for the guess of window 0: the crank's initial state is the scenario's.
+  const model::PedalReference pedal = model::EvaluatePedalReference(
+      scenario_.crank, model::Side::kLeft, scenario_.initial.crank_theta_rad);
+  const double u =
+      plan_.crank_coupled()
+          ? model::CleatTorque(scenario_.crank, pedal.q_ref_rad,
+                               pedal.dq_ref_dtheta * scenario_.initial.crank_omega_rad_s,
+                               initial.q_rad, initial.qdot_rad_s)
+          : 0.0;
+  const double drive =
+      scenario_.left_drive_gain * model::EvaluateTorqueDrive(scenario_.drive, 0.0).torque;
+  samples.emplace_back(MakeSample(
+      0, initial.q_rad, initial.qdot_rad_s,
+      model::KneeAcceleration(scenario_.knee, initial.q_rad, initial.qdot_rad_s, drive, u)));
   return samples;
 }
 
-std::vector<InputKey> LeftLegParticipant::RequiredInputs(std::int64_t step) const {
-  return pedal_.RequiredInputs(step);
+std::vector<SampleKey> LeftLegParticipant::ConvergedInputs(const WindowSpan& span) const {
+  return pedal_.ConvergedInputs(span);
 }
 
-std::vector<Sample> LeftLegParticipant::Step(std::int64_t step, const InputStore& inputs) {
-  pedal_.Hold(step, inputs);
-  const auto y = AdvanceMacroStep(integrator_, scenario_, role(), step);
-  return {MakeSample(step + 1, y[0], y[1])};
+std::vector<Sample> LeftLegParticipant::Integrate(const WindowInputs& inputs) {
+  const WindowSpan& span = inputs.span();
+  const LegState& start = inputs.Leg(Role::kLeftLeg, span.first_step);
+  pedal_.Bind(inputs);
+  const std::array<double, 2> y0 = {start.q_rad, start.qdot_rad_s};
+  std::vector<Sample> points;
+  points.reserve(static_cast<std::size_t>(span.last_step - span.first_step));
+  IntegrateWindow(integrator_, scenario_, role(), span, y0,
+                  [&](std::int64_t step, std::span<const double> y) {
+                    const double qddot = Acceleration(scenario_.TimeAt(step), y[0], y[1]);
+                    points.emplace_back(MakeSample(step, y[0], y[1], qddot));
+                  });
+  return points;
 }
 
 }  // namespace kneecosim

@@ -1,9 +1,10 @@
 #pragma once
 /// @file
 /// Left leg (quadriceps extension):  J q_L'' + a q_L' + b q_L^3 = c T(t, x) + u_L
-/// u_L = k (q_ref_L - q_L) + d (q_ref_L' - q_L'), q_ref_L from the crank's step-k sample.
-/// Publishes T(t_k) and dT/dt(t_k) with its state every step, and the history T(t_j), j < 0,
-/// for the first tau/h steps before t = 0, which the right leg's delayed drive reads.
+/// u_L = k (q_ref_L - q_L) + d (q_ref_L' - q_L'), q_ref_L from the crank (runtime/participant.h,
+/// PedalCoupling). Publishes T(t_k) and dT/dt(t_k) with its state at every macro point, and the
+/// history T(t_j), j = -tau/h .. 0, in its initial waveform, which the right leg's delayed drive
+/// reads.
 
 #include "model/cvode_integrator.h"
 #include "runtime/participant.h"
@@ -14,15 +15,17 @@ class LeftLegParticipant final : public Participant {
  public:
   explicit LeftLegParticipant(const Scenario& scenario);
   Role role() const override { return Role::kLeftLeg; }
-  std::vector<Sample> Initialize(const InputStore& inputs) override;
-  std::vector<InputKey> RequiredInputs(std::int64_t step) const override;
-  std::vector<Sample> Step(std::int64_t step, const InputStore& inputs) override;
+  std::vector<Sample> Initialize(const WaveformStore& inputs) override;
+  std::vector<SampleKey> ConvergedInputs(const WindowSpan& span) const override;
+  std::vector<Sample> Integrate(const WindowInputs& inputs) override;
 
  private:
-  LegState MakeSample(std::int64_t step, double q, double qdot) const;
+  double Acceleration(double t, double q, double qdot) const;
+  LegState MakeSample(std::int64_t step, double q, double qdot, double qddot) const;
 
   Scenario scenario_;
-  PedalCoupling pedal_;  ///< the input of the step being integrated, read by the RHS
+  CouplingPlan plan_;
+  PedalCoupling pedal_;  ///< the crank input of the iteration being integrated, read by the RHS
   model::CvodeIntegrator integrator_;
 };
 

@@ -109,6 +109,10 @@ std::span<const double> CvodeIntegrator::AdvanceTo(double t_end) {
   return Advance(t_end);
 }
 
+void CvodeIntegrator::SetStopTime(double t_stop) {
+  Check(CVodeSetStopTime(cvode_memory_, t_stop), "CVodeSetStopTime");
+}
+
 std::span<const double> CvodeIntegrator::AdvanceToInterpolated(double t_out) {
   return Advance(t_out);
 }

@@ -51,7 +51,10 @@ class CvodeIntegrator {
   /// Integrates to exactly t_end with CVodeSetStopTime and returns the state there.
   std::span<const double> AdvanceTo(double t_end);
 
-  /// Integrates towards t_out without a stop time (CV_NORMAL: the result is interpolated).
+  /// Sets the time CVODE must not step past (cleared once reached): the end of a window.
+  void SetStopTime(double t_stop);
+
+  /// Integrates towards t_out without setting a stop time (CV_NORMAL: the result is interpolated).
   std::span<const double> AdvanceToInterpolated(double t_out);
 
   /// Current state (after the last Reinitialize or Advance).

@@ -25,8 +25,8 @@ void RecordCounters(const OrchestratorCounters& counters, nlohmann::ordered_json
 }  // namespace
 
 Stepper DdsStepper(DdsOrchestrator& orchestrator, std::vector<JoinedParticipant> participants,
-                   const DdsOptions& options, std::int64_t grant_window) {
-  return [&orchestrator, participants = std::move(participants), options, grant_window](
+                   const DdsOptions& options, std::int64_t grant_lead) {
+  return [&orchestrator, participants = std::move(participants), options, grant_lead](
              const RowSink& sink, const ProgressCallback& progress,
              nlohmann::ordered_json& participants_json, nlohmann::ordered_json& extra) {
     participants_json = nlohmann::ordered_json::array();
@@ -41,7 +41,7 @@ Stepper DdsStepper(DdsOrchestrator& orchestrator, std::vector<JoinedParticipant>
     extra["dds_security"] = !options.security_dir.empty();
     extra["dds_discovery"] =
         options.discovery_server.empty() ? "multicast" : "server " + options.discovery_server;
-    extra["grant_window"] = grant_window;
+    extra["grant_lead"] = grant_lead;
     try {
       const SteppingStats stats = orchestrator.Step(sink, progress);
       RecordCounters(orchestrator.counters(), extra);
@@ -55,8 +55,8 @@ Stepper DdsStepper(DdsOrchestrator& orchestrator, std::vector<JoinedParticipant>
 }
 
 Stepper LocalDdsStepper(const Scenario& scenario, const DdsOptions& options,
-                        std::int64_t grant_window) {
-  return [scenario, options, grant_window](const RowSink& sink, const ProgressCallback& progress,
+                        std::int64_t grant_lead) {
+  return [scenario, options, grant_lead](const RowSink& sink, const ProgressCallback& progress,
                                            nlohmann::ordered_json& participants_json,
                                            nlohmann::ordered_json& extra) {
     DdsOptions point_options = options;
@@ -68,8 +68,8 @@ Stepper LocalDdsStepper(const Scenario& scenario, const DdsOptions& options,
     }
     SteppingStats stats;
     {
-      DdsOrchestrator orchestrator(point_options, scenario, grant_window);
-      stats = DdsStepper(orchestrator, orchestrator.Join(), point_options, grant_window)(
+      DdsOrchestrator orchestrator(point_options, scenario, grant_lead);
+      stats = DdsStepper(orchestrator, orchestrator.Join(), point_options, grant_lead)(
           sink, progress, participants_json, extra);
     }
     if (const int status = children.WaitAll(std::nullopt, std::chrono::milliseconds(5000));

@@ -12,18 +12,18 @@
 namespace kneecosim {
 
 /// Default number of steps the orchestrator grants ahead of the last complete row.
-inline constexpr std::int64_t kDefaultGrantWindow = 128;
+inline constexpr std::int64_t kDefaultGrantLead = 128;
 
 /// A Stepper that steps `orchestrator` (already joined by `participants`) and fills run.json's
 /// participants (role, host, pid) and DDS fields. On failure it tells the participants (abort)
 /// before rethrowing.
 Stepper DdsStepper(DdsOrchestrator& orchestrator, std::vector<JoinedParticipant> participants,
-                   const DdsOptions& options, std::int64_t grant_window);
+                   const DdsOptions& options, std::int64_t grant_lead);
 
 /// Stepper for one point of a sweep run by `kneecosim run --transport dds`: this process is the
 /// orchestrator (with a fresh run id per point) and spawns the three participant executables
 /// found next to it, reaping them before it returns.
 Stepper LocalDdsStepper(const Scenario& scenario, const DdsOptions& options,
-                        std::int64_t grant_window);
+                        std::int64_t grant_lead);
 
 }  // namespace kneecosim

@@ -283,9 +283,9 @@ int LaunchDdsRun(const DdsLaunch& launch) {
   orchestrator.insert(orchestrator.end(), rest.begin(), rest.end());
   const std::vector<std::string> multihost = MultihostArguments(launch.options);
   orchestrator.insert(orchestrator.end(), multihost.begin(), multihost.end());
-  if (launch.grant_window > 0) {
-    orchestrator.push_back("--grant-window");
-    orchestrator.push_back(std::to_string(launch.grant_window));
+  if (launch.grant_lead > 0) {
+    orchestrator.push_back("--grant-lead");
+    orchestrator.push_back(std::to_string(launch.grant_lead));
   }
   if (launch.no_plots) orchestrator.push_back("--no-plots");
 

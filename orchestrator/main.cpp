@@ -35,7 +35,7 @@ struct Options {
   bool out_created = false;
   DdsOptions dds;
   std::string transport = kDefaultDdsTransport;
-  std::int64_t grant_window = kDefaultGrantWindow;
+  std::int64_t grant_lead = kDefaultGrantLead;
   bool no_plots = false;
   bool start_discovery_server = false;
 };
@@ -82,7 +82,7 @@ int Run(Options& options, SignalWatcher& watcher) {
     discovery_server = std::make_unique<DiscoveryServer>(
         ParseDiscoveryServer(options.dds.discovery_server), options.dds);
   }
-  DdsOrchestrator orchestrator(options.dds, scenario, options.grant_window);
+  DdsOrchestrator orchestrator(options.dds, scenario, options.grant_lead);
   HandlerReset reset{watcher};
   watcher.SetHandler([&orchestrator](int signal) {
     orchestrator.RequestStop(
@@ -117,7 +117,7 @@ int Run(Options& options, SignalWatcher& watcher) {
   description.run_id = options.dds.run_id;
   description.make_plots = !options.no_plots;
   const RecordedRun run = RecordRun(
-      description, folder, DdsStepper(orchestrator, joined, options.dds, options.grant_window));
+      description, folder, DdsStepper(orchestrator, joined, options.dds, options.grant_lead));
   return run.completed ? 0 : 1;
 }
 
@@ -145,7 +145,7 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   app.add_option("--dds-transport", options.transport, kDdsTransportHelp)
       ->check(CLI::IsMember(DdsTransportChoices()));
-  app.add_option("--grant-window", options.grant_window,
+  app.add_option("--grant-lead", options.grant_lead,
                  "Steps granted ahead of the last complete row")
       ->check(CLI::Range(1, 100000));
   app.add_flag("--no-plots", options.no_plots, "Skip the PNG plots");

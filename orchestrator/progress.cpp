@@ -17,7 +17,7 @@ ProgressLine::ProgressLine(std::string label, std::int64_t total_steps, double s
 
 ProgressLine::~ProgressLine() { Finish(); }
 
-void ProgressLine::Update(std::int64_t steps_done) {
+void ProgressLine::Update(std::int64_t steps_done, std::int64_t window, int iteration) {
   if (!enabled_) return;
   const auto now = std::chrono::steady_clock::now();
   if (now - last_draw_ < std::chrono::milliseconds(200) && steps_done < total_steps_) return;
@@ -25,8 +25,10 @@ void ProgressLine::Update(std::int64_t steps_done) {
   const double elapsed = std::chrono::duration<double>(now - start_).count();
   const double rate = elapsed > 0 ? steps_done / elapsed : 0.0;
   const double left = rate > 0 ? (total_steps_ - steps_done) / rate : 0.0;
-  fmt::print(stderr, "\r\033[K{}: step {}/{}  t = {:.3f} s  {:.0f} steps/s  {:.1f} s left", label_,
-             steps_done, total_steps_, steps_done * step_s_, rate, left);
+  const std::string where =
+      window >= 0 ? fmt::format("  window {} iteration {}", window, iteration) : std::string();
+  fmt::print(stderr, "\r\033[K{}: step {}/{}  t = {:.3f} s{}  {:.0f} steps/s  {:.1f} s left",
+             label_, steps_done, total_steps_, steps_done * step_s_, where, rate, left);
   std::fflush(stderr);
   drawn_ = true;
 }

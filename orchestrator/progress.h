@@ -13,8 +13,9 @@ class ProgressLine {
  public:
   ProgressLine(std::string label, std::int64_t total_steps, double step_s);
   ~ProgressLine();
-  /// Redraws at most every 0.2 s.
-  void Update(std::int64_t steps_done);
+  /// Redraws at most every 0.2 s; `window` >= 0 adds the window being iterated and its newest
+  /// iteration.
+  void Update(std::int64_t steps_done, std::int64_t window = -1, int iteration = 0);
   /// Clears the line.
   void Finish();
 

@@ -40,6 +40,47 @@ void PrintSummary(const Scenario& scenario, const std::map<std::int64_t, Traject
   (void)scenario;
 }
 
+/// run.json's "scheme": the co-simulation scheme and what its windows took (SPEC 3a).
+nlohmann::ordered_json SchemeJson(const Scenario& scenario, const SteppingStats& stats) {
+  const SchemeStats& s = stats.scheme;
+  nlohmann::ordered_json json;
+  json["name"] = CosimSchemeName(scenario.cosim.scheme);
+  json["window_steps"] = scenario.WindowSteps();
+  if (scenario.cosim.scheme == CosimScheme::kWaveform) {
+    json["tolerance"] = scenario.cosim.tolerance;
+    json["max_iterations"] = scenario.cosim.max_iterations;
+  } else {
+    json["extrapolation"] = scenario.cosim.extrapolation_order;
+  }
+  json["windows"] = s.windows;
+  json["iterations_per_window_mean"] = s.MeanIterations();
+  json["iterations_per_window_max"] = s.max_iterations;
+  nlohmann::ordered_json histogram = nlohmann::ordered_json::object();
+  for (std::size_t i = 0; i < s.iteration_histogram.size(); ++i) {
+    if (s.iteration_histogram[i] > 0) histogram[std::to_string(i)] = s.iteration_histogram[i];
+  }
+  json["iterations_histogram"] = histogram;
+  json["exchanges_per_step"] = s.ExchangesPerStep(stats.steps);
+  json["max_residual_accepted"] = s.max_residual_accepted;
+  json["waveform_samples"] = s.waveforms;
+  return json;
+}
+
+/// One line on the scheme, after the run's summary.
+void PrintScheme(const Scenario& scenario, const SteppingStats& stats) {
+  const SchemeStats& s = stats.scheme;
+  if (scenario.cosim.scheme == CosimScheme::kJacobi) {
+    fmt::print("scheme: jacobi (extrapolation {}): one exchange per step\n",
+               scenario.cosim.extrapolation_order);
+    return;
+  }
+  fmt::print(
+      "scheme: waveform, {} windows of {} steps: {:.2f} iterations per window (max {}), {:.4f} "
+      "exchanges per step, largest residual accepted {:.2g} (tolerance {:.2g})\n",
+      s.windows, scenario.WindowSteps(), s.MeanIterations(), s.max_iterations,
+      s.ExchangesPerStep(stats.steps), s.max_residual_accepted, scenario.cosim.tolerance);
+}
+
 }  // namespace
 
 RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
@@ -69,7 +110,9 @@ RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
     if (wanted.contains(step)) marks[step] = row;
   };
   ProgressLine progress_line(scenario.name, scenario.StepCount(), scenario.cosim.step_s);
-  const ProgressCallback progress = [&](std::int64_t steps) { progress_line.Update(steps); };
+  const ProgressCallback progress = [&](const Progress& p) {
+    progress_line.Update(p.steps_done, p.window, p.iteration);
+  };
 
   nlohmann::ordered_json participants = LocalParticipants();
   nlohmann::ordered_json extra = nlohmann::ordered_json::object();
@@ -97,6 +140,7 @@ RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
       result.completed ? result.trajectory_sha256 : Sha256OfFile(result.trajectory);
   json["status"] = result.completed ? "completed" : "aborted";
   if (!result.completed) json["reason"] = result.error;
+  if (description.mode == "cosim") json["scheme"] = SchemeJson(scenario, result.stats);
   for (auto& [key, value] : extra.items()) json[key] = value;
   json["parameters"] = nlohmann::ordered_json::parse(ScenarioToJson(scenario));
 
@@ -122,6 +166,7 @@ RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
       PrintSummary(scenario, marks);
       fmt::print("{}: {} steps in {:.3f} s ({:.0f} steps/s)\n", scenario.name, result.stats.steps,
                  result.stats.loop_wall_time_s, result.stats.StepsPerSecond());
+      if (description.mode == "cosim") PrintScheme(scenario, result.stats);
       fmt::print("trajectory: {}\nrun record: {}\n", result.trajectory.string(),
                  (folder / "run.json").string());
       if (json.contains("plots"))

@@ -6,75 +6,91 @@
 
 namespace kneecosim {
 
-HermiteValue CubicHermite(double t0, double h, double p0, double m0, double p1, double m1,
-                          double t) {
-  const double s = (t - t0) / h;
-  const double s2 = s * s;
-  const double s3 = s2 * s;
-  const double value = (2 * s3 - 3 * s2 + 1) * p0 + (s3 - 2 * s2 + s) * h * m0 +
-                       (-2 * s3 + 3 * s2) * p1 + (s3 - s2) * h * m1;
-  const double rate = ((6 * s2 - 6 * s) * p0 + (-6 * s2 + 6 * s) * p1) / h +
-                      (3 * s2 - 4 * s + 1) * m0 + (3 * s2 - 2 * s) * m1;
-  return {value, rate};
-}
-
 RightLegParticipant::RightLegParticipant(const Scenario& scenario)
     : scenario_(scenario),
+      plan_(scenario_),
       delay_steps_(scenario.DelaySteps()),
-      pedal_(scenario_, model::Side::kRight),
+      pedal_(scenario_, plan_, model::Side::kRight),
       integrator_(
           "right_leg", 2,
           [this](double t, std::span<const double> y, std::span<double> ydot) {
-            const double kink =
-                CubicHermite(scenario_.TimeAt(delayed_start_.step), scenario_.cosim.step_s,
-                             delayed_start_.kink_torque, delayed_start_.kink_torque_rate,
-                             delayed_end_.kink_torque, delayed_end_.kink_torque_rate,
-                             t - scenario_.drive.tau_s)
-                    .value;
             ydot[0] = y[1];
             ydot[1] = model::KneeAcceleration(scenario_.knee, y[0], y[1],
-                                              scenario_.right_drive_gain * kink,
+                                              scenario_.right_drive_gain * DelayedKink(t),
                                               pedal_.CleatTorque(t, y[0], y[1]));
           },
           scenario.cosim.tolerances) {}
 
-LegState RightLegParticipant::MakeSample(std::int64_t step, double q, double qdot,
-                                         const LegState& delayed) const {
-  // At a grid point t_j - tau falls on the left leg's sample j - m: no interpolation needed.
-  return LegState{Role::kRightLeg,
-                  step,
-                  q,
-                  qdot,
-                  scenario_.right_drive_gain * delayed.kink_torque,
-                  delayed.kink_torque,
-                  delayed.kink_torque_rate};
+double RightLegParticipant::DelayedKink(double t) const {
+  const std::int64_t j = IntervalOf(scenario_, span_, t);
+  const auto& start = delayed_[static_cast<std::size_t>(j - span_.first_step)];
+  const auto& end = delayed_[static_cast<std::size_t>(j - span_.first_step + 1)];
+  return CubicHermite(scenario_.TimeAt(j - delay_steps_), scenario_.cosim.step_s, start[0],
+                      start[1], end[0], end[1], t - scenario_.drive.tau_s)
+      .value;
 }
 
-std::vector<InputKey> RightLegParticipant::InitialInputs() const {
+LegState RightLegParticipant::MakeSample(std::int64_t step, double q, double qdot, double qddot,
+                                         const std::array<double, 2>& delayed) const {
+  // At a grid point t_j - tau falls on the left leg's sample j - m: no interpolation needed.
+  return LegState{
+      Role::kRightLeg, step,      q, qdot, qddot, scenario_.right_drive_gain * delayed[0],
+      delayed[0],      delayed[1]};
+}
+
+std::vector<SampleKey> RightLegParticipant::InitialInputs() const {
   return {{Role::kLeftLeg, -delay_steps_}};
 }
 
-std::vector<Sample> RightLegParticipant::Initialize(const InputStore& inputs) {
+std::vector<Sample> RightLegParticipant::Initialize(const WaveformStore& inputs) {
   const KneeInitial initial = ResolveKneeInitial(scenario_, model::Side::kRight);
-  const std::array<double, 2> y0 = {initial.q_rad, initial.qdot_rad_s};
-  integrator_.Reinitialize(0.0, y0);
-  return {
-      MakeSample(0, initial.q_rad, initial.qdot_rad_s, inputs.Leg(Role::kLeftLeg, -delay_steps_))};
+  const Sample* history = inputs.Converged(Role::kLeftLeg, -delay_steps_);
+  if (history == nullptr) throw ProtocolError("right_leg: missing left_leg history sample");
+  const LegState& left = std::get<LegState>(*history);
+  const model::PedalReference pedal = model::EvaluatePedalReference(
+      scenario_.crank, model::Side::kRight, scenario_.initial.crank_theta_rad);
+  const double u =
+      plan_.crank_coupled()
+          ? model::CleatTorque(scenario_.crank, pedal.q_ref_rad,
+                               pedal.dq_ref_dtheta * scenario_.initial.crank_omega_rad_s,
+                               initial.q_rad, initial.qdot_rad_s)
+          : 0.0;
+  const double qddot = model::KneeAcceleration(scenario_.knee, initial.q_rad, initial.qdot_rad_s,
+                                               scenario_.right_drive_gain * left.kink_torque, u);
+  return {MakeSample(0, initial.q_rad, initial.qdot_rad_s, qddot,
+                     {left.kink_torque, left.kink_torque_rate})};
 }
 
-std::vector<InputKey> RightLegParticipant::RequiredInputs(std::int64_t step) const {
-  std::vector<InputKey> keys = {{Role::kLeftLeg, step - delay_steps_},
-                                {Role::kLeftLeg, step - delay_steps_ + 1}};
-  for (const InputKey& key : pedal_.RequiredInputs(step)) keys.push_back(key);
+std::vector<SampleKey> RightLegParticipant::ConvergedInputs(const WindowSpan& span) const {
+  // The newest left sample read from a converged window: with W <= m all of them are.
+  std::vector<SampleKey> keys = {
+      {Role::kLeftLeg, std::min(span.first_step, span.last_step - delay_steps_)}};
+  for (const SampleKey& key : pedal_.ConvergedInputs(span)) keys.push_back(key);
   return keys;
 }
 
-std::vector<Sample> RightLegParticipant::Step(std::int64_t step, const InputStore& inputs) {
-  delayed_start_ = inputs.Leg(Role::kLeftLeg, step - delay_steps_);
-  delayed_end_ = inputs.Leg(Role::kLeftLeg, step - delay_steps_ + 1);
-  pedal_.Hold(step, inputs);
-  const auto y = AdvanceMacroStep(integrator_, scenario_, role(), step);
-  return {MakeSample(step + 1, y[0], y[1], delayed_end_)};
+std::vector<Sample> RightLegParticipant::Integrate(const WindowInputs& inputs) {
+  span_ = inputs.span();
+  const LegState& start = inputs.Leg(Role::kRightLeg, span_.first_step);
+  pedal_.Bind(inputs);
+  delayed_.clear();
+  for (std::int64_t j = span_.first_step; j <= span_.last_step; ++j) {
+    const LegState& left = inputs.Leg(Role::kLeftLeg, j - delay_steps_);
+    delayed_.push_back({left.kink_torque, left.kink_torque_rate});
+  }
+  const std::array<double, 2> y0 = {start.q_rad, start.qdot_rad_s};
+  std::vector<Sample> points;
+  points.reserve(static_cast<std::size_t>(span_.last_step - span_.first_step));
+  IntegrateWindow(
+      integrator_, scenario_, role(), span_, y0, [&](std::int64_t step, std::span<const double> y) {
+        const double t = scenario_.TimeAt(step);
+        const auto& delayed = delayed_[static_cast<std::size_t>(step - span_.first_step)];
+        const double qddot = model::KneeAcceleration(scenario_.knee, y[0], y[1],
+                                                     scenario_.right_drive_gain * delayed[0],
+                                                     pedal_.CleatTorque(t, y[0], y[1]));
+        points.emplace_back(MakeSample(step, y[0], y[1], qddot, delayed));
+      });
+  return points;
 }
 
 }  // namespace kneecosim

@@ -3,68 +3,91 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
+#include <thread>
 
 #include "model/errors.h"
 
 namespace kneecosim {
 
-namespace {
-
-void RequireInputs(const InputStore& store, const Participant& participant,
-                   std::span<const InputKey> keys, std::int64_t step) {
-  if (const auto missing = store.FirstMissing(keys)) {
-    throw ProtocolError(RoleName(participant.role()) + " cannot take step " + std::to_string(step) +
-                        ": missing " + DescribeKey(*missing));
-  }
+std::int64_t PacedGrant(const Scenario& scenario, double pace, double elapsed_s) {
+  if (pace <= 0.0) return scenario.StepCount();
+  const double steps = std::floor(elapsed_s * pace / scenario.cosim.step_s);
+  return static_cast<std::int64_t>(std::min(steps, static_cast<double>(scenario.StepCount())));
 }
-
-}  // namespace
 
 SteppingStats RunInProcessCosim(const Scenario& scenario,
                                 std::vector<std::unique_ptr<Participant>> participants,
-                                const RowSink& sink, const ProgressCallback& progress) {
-  InputStore store;
-  TrajectoryAssembler assembler(scenario, sink);
-  const auto publish = [&](const std::vector<Sample>& samples) {
-    for (const Sample& sample : samples) {
-      store.Insert(sample);
-      assembler.Add(sample);
-    }
+                                const RowSink& sink, const ProgressCallback& progress,
+                                double pace) {
+  const CouplingPlan plan(scenario);
+  struct Node {
+    Participant* participant;
+    std::unique_ptr<WaveformStore> store;
+    std::unique_ptr<ParticipantDriver> driver;
+    std::vector<Role> heard;
   };
-
-  // Initialise in dependency order: each participant as soon as its initial inputs are in.
-  std::vector<Participant*> waiting;
-  for (auto& participant : participants) waiting.push_back(participant.get());
-  while (!waiting.empty()) {
-    const auto ready = std::find_if(waiting.begin(), waiting.end(), [&](Participant* p) {
-      return store.ContainsAll(p->InitialInputs());
-    });
-    if (ready == waiting.end()) {
-      RequireInputs(store, *waiting.front(), waiting.front()->InitialInputs(), -1);
-    }
-    publish((*ready)->Initialize(store));
-    waiting.erase(ready);
+  std::vector<Node> nodes;
+  for (auto& participant : participants) {
+    Node node{participant.get(), std::make_unique<WaveformStore>(scenario, plan), nullptr,
+              plan.HeardRoles(participant->role())};
+    node.driver = std::make_unique<ParticipantDriver>(*participant, scenario, plan, *node.store);
+    nodes.push_back(std::move(node));
   }
+  WindowRecorder recorder(scenario, plan, sink);
 
   const std::int64_t step_count = scenario.StepCount();
-  const std::int64_t keep_steps = scenario.DelaySteps() + 2;
+  const std::int64_t last_step = step_count - 1;
   const auto start = std::chrono::steady_clock::now();
-  for (std::int64_t step = 0; step < step_count; ++step) {
-    for (auto& participant : participants) {
-      const std::vector<InputKey> keys = participant->RequiredInputs(step);
-      RequireInputs(store, *participant, keys, step);
-      try {
-        publish(participant->Step(step, store));
-      } catch (const SolverError& error) {
-        throw SolverError(fmt::format("{} (step {})", error.what(), step));
+  std::int64_t reported = -1;
+  while (true) {
+    const double elapsed =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const std::int64_t granted = std::min(PacedGrant(scenario, pace, elapsed) - 1, last_step);
+    bool progressed = false;
+    for (Node& node : nodes) {
+      for (const Waveform& waveform : node.driver->Advance(granted)) {
+        progressed = true;
+        for (Node& other : nodes) {
+          if (&other == &node) continue;
+          if (std::find(other.heard.begin(), other.heard.end(), waveform.role) !=
+              other.heard.end()) {
+            other.store->Insert(waveform);
+          }
+        }
+        recorder.Add(waveform);
       }
     }
-    store.DiscardBefore(step - keep_steps);
-    if (progress && (step + 1) % 256 == 0) progress(step + 1);
+    if (progress && (recorder.next_row() - reported >= 256 || recorder.done())) {
+      reported = recorder.next_row();
+      progress({std::max<std::int64_t>(recorder.next_row() - 1, 0), recorder.window(),
+                recorder.iteration()});
+    }
+    const bool all_done =
+        std::all_of(nodes.begin(), nodes.end(), [](const Node& n) { return n.driver->done(); });
+    if (all_done && recorder.done()) break;
+    if (!progressed) {
+      if (granted < last_step) {
+        // Paced: wait for the next step's wall time.
+        const double next_s = static_cast<double>(granted + 2) * scenario.cosim.step_s / pace;
+        std::this_thread::sleep_until(
+            start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                        std::chrono::duration<double>(next_s)));
+        continue;
+      }
+      std::vector<std::string> waiting;
+      for (const Node& node : nodes) {
+        if (!node.driver->done()) {
+          waiting.push_back(fmt::format("{} waits for {}", RoleName(node.participant->role()),
+                                        node.driver->Waiting(granted)));
+        }
+      }
+      throw ProtocolError(fmt::format("in-process run stalled: {}; {}", fmt::join(waiting, "; "),
+                                      recorder.Missing()));
+    }
   }
   const std::chrono::duration<double> elapsed = std::chrono::steady_clock::now() - start;
-  if (progress) progress(step_count);
-  return {step_count, elapsed.count()};
+  return {step_count, elapsed.count(), recorder.stats()};
 }
 
 }  // namespace kneecosim

@@ -1,8 +1,9 @@
 #pragma once
 /// @file
-/// Co-simulation in one process: the three participants stepped in lockstep over an in-process
-/// bus (a shared store matched by role and step). Jacobi macro steps: in step k every participant
-/// reads only samples stamped <= k, so the order in which they are called does not matter.
+/// Co-simulation in one process: the three participants driven by the window driver
+/// (runtime/window_driver.h) over an in-process bus that hands every waveform to the stores of
+/// the participants that hear its role and to the recorder. The same driver runs each
+/// participant over DDS, so both transports give the same bits.
 
 #include <chrono>
 #include <cstdint>
@@ -12,22 +13,36 @@
 
 #include "runtime/participant.h"
 #include "runtime/trajectory.h"
+#include "runtime/window_driver.h"
 
 namespace kneecosim {
 
-/// Called now and then with the number of steps done.
-using ProgressCallback = std::function<void(std::int64_t steps_done)>;
+/// Where a run is, for progress lines.
+struct Progress {
+  std::int64_t steps_done = 0;  ///< complete trajectory rows - 1
+  std::int64_t window = -1;     ///< the window being iterated (-1: none / monolithic)
+  int iteration = 0;            ///< the newest iteration seen of it
+};
+/// Called now and then (every 256 steps or every window) while a run steps.
+using ProgressCallback = std::function<void(const Progress& progress)>;
 
-/// Wall time of the stepping loop only (set-up and output excluded).
+/// Wall time of the stepping loop only (set-up and output excluded), and the scheme's counts.
 struct SteppingStats {
   std::int64_t steps = 0;
   double loop_wall_time_s = 0.0;
+  SchemeStats scheme;  ///< empty for monolithic runs
   double StepsPerSecond() const { return loop_wall_time_s > 0 ? steps / loop_wall_time_s : 0.0; }
 };
 
-/// Runs the participants for scenario.StepCount() steps; every complete row goes to `sink`.
+/// At most `pace` simulated seconds per wall second (0: as fast as possible): how many steps may
+/// be taken `elapsed_s` after stepping started.
+std::int64_t PacedGrant(const Scenario& scenario, double pace, double elapsed_s);
+
+/// Runs the participants for scenario.StepCount() steps; every row goes to `sink`.
+/// `pace` as PacedGrant.
 SteppingStats RunInProcessCosim(const Scenario& scenario,
                                 std::vector<std::unique_ptr<Participant>> participants,
-                                const RowSink& sink, const ProgressCallback& progress = {});
+                                const RowSink& sink, const ProgressCallback& progress = {},
+                                double pace = 0.0);
 
 }  // namespace kneecosim

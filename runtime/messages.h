@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <string>
 #include <variant>
+#include <vector>
 
 namespace kneecosim {
 
@@ -24,6 +25,7 @@ struct LegState {
   std::int64_t step = 0;
   double q_rad = 0.0;
   double qdot_rad_s = 0.0;
+  double qddot_rad_s2 = 0.0;  ///< q'' at t_k: with q' it makes q' a Hermite waveform (SPEC 3a)
   double drive_torque = 0.0;  ///< c T(t, x) (left) or c_R T(t - tau, x) (right): the muscle drive
   double kink_torque = 0.0;   ///< T(t, x) (left) or T(t - tau, x) (right)
   double kink_torque_rate = 0.0;  ///< dT/dt of kink_torque, 1/s
@@ -34,6 +36,7 @@ struct CrankState {
   std::int64_t step = 0;
   double theta_rad = 0.0;
   double omega_rad_s = 0.0;
+  double alpha_rad_s2 = 0.0;  ///< theta'' at t_k
   std::array<double, 2> q_ref_rad = {0.0, 0.0};
   std::array<double, 2> q_ref_rate_rad_s = {0.0, 0.0};
 };
@@ -48,11 +51,18 @@ inline std::int64_t StepOf(const Sample& sample) {
   return std::visit([](const auto& s) { return s.step; }, sample);
 }
 
-/// An input a participant needs before it can take a step.
-struct InputKey {
-  Role role;
-  std::int64_t step;
-  auto operator<=>(const InputKey&) const = default;
+/// One participant's outputs over one window in one iteration (SPEC 3a): its samples at the
+/// window's macro points after the window start, steps first + 1 .. last. Window -1 is the
+/// initial waveform: the state at t_0 (and the left leg's history t_j < 0).
+struct Waveform {
+  Role role = Role::kLeftLeg;
+  std::int64_t window = 0;
+  int iteration = 0;
+  /// Largest |change| of a sample this participant's consumers iterate on, against its
+  /// waveform of the previous iteration (the guess for iteration 1); 0 when no consumer iterates
+  /// on its outputs.
+  double residual = 0.0;
+  std::vector<Sample> points;
 };
 
 }  // namespace kneecosim

@@ -67,10 +67,10 @@ SteppingStats RunMonolithic(const Scenario& scenario, const RowSink& sink,
   emit(0, y0);
   for (std::int64_t step = 1; step <= step_count; ++step) {
     emit(step, integrator.AdvanceToInterpolated(scenario.TimeAt(step)));
-    if (progress && step % 256 == 0) progress(step);
+    if (progress && step % 256 == 0) progress({step, -1, 0});
   }
   const std::chrono::duration<double> elapsed = std::chrono::steady_clock::now() - start;
-  if (progress) progress(step_count);
+  if (progress) progress({step_count, -1, 0});
   return {step_count, elapsed.count()};
 }
 

@@ -1,13 +1,15 @@
 #pragma once
 /// @file
-/// The loop every participant runs, whatever the transport: wait for the inputs of step k
-/// (matched by role and step), step, publish the outputs stamped k + 1.
+/// A participant in its own process: the window driver (runtime/window_driver.h) over a
+/// transport endpoint. The endpoint only moves waveforms and grants; every decision is the
+/// driver's, so a participant over DDS computes exactly what it computes in-process.
 
 #include <cstdint>
-#include <span>
+#include <functional>
+#include <string>
 
-#include "runtime/input_store.h"
 #include "runtime/participant.h"
+#include "runtime/waveform.h"
 
 namespace kneecosim {
 
@@ -15,17 +17,18 @@ namespace kneecosim {
 class ParticipantEndpoint {
  public:
   virtual ~ParticipantEndpoint() = default;
-  /// Sends samples to the other participants and the orchestrator.
-  virtual void Publish(std::span<const Sample> samples) = 0;
-  /// Returns once every key is in `store` and the orchestrator has granted `step` (step -1 is
-  /// initialisation). Moves received samples into `store`. Throws ProtocolError (naming who is
-  /// missing) on timeout or abort.
-  virtual void AwaitInputs(std::int64_t step, std::span<const InputKey> keys,
-                           InputStore& store) = 0;
+  /// Sends a waveform to the other participants and the orchestrator.
+  virtual void Publish(const Waveform& waveform) = 0;
+  /// Moves every waveform received since the last call into `store` and returns the grant
+  /// (steps up to and including it may be taken). If nothing arrived and the grant did not
+  /// grow, waits for that first. Throws ProtocolError on timeout (naming `waiting()`), abort,
+  /// stop request or a lost orchestrator.
+  virtual std::int64_t AwaitChange(
+      WaveformStore& store, const std::function<std::string(std::int64_t granted)>& waiting) = 0;
 };
 
-/// Runs `participant` for `step_count` macro steps over `endpoint`.
+/// Runs `participant` through every window of `scenario` over `endpoint`.
 void RunParticipant(Participant& participant, ParticipantEndpoint& endpoint,
-                    std::int64_t step_count);
+                    const Scenario& scenario);
 
 }  // namespace kneecosim

@@ -12,6 +12,24 @@ std::int64_t Scenario::DelaySteps() const {
   return static_cast<std::int64_t>(std::llround(drive.tau_s / cosim.step_s));
 }
 
+const char* CosimSchemeName(CosimScheme scheme) {
+  return scheme == CosimScheme::kJacobi ? "jacobi" : "waveform";
+}
+
+std::int64_t Scenario::WindowSteps() const {
+  if (cosim.scheme == CosimScheme::kJacobi) return 1;
+  return cosim.window_steps > 0 ? cosim.window_steps : DelaySteps();
+}
+
+int Scenario::MaxIterations() const {
+  return cosim.scheme == CosimScheme::kJacobi ? 1 : cosim.max_iterations;
+}
+
+std::int64_t Scenario::WindowCount() const {
+  const std::int64_t w = WindowSteps();
+  return (StepCount() + w - 1) / w;
+}
+
 KneeInitial ResolveKneeInitial(const Scenario& scenario, model::Side side) {
   const InitialState& initial = scenario.initial;
   const bool left = side == model::Side::kLeft;

@@ -30,12 +30,27 @@ struct InitialState {
   bool right_qdot_from_pedals = false;
 };
 
-/// Co-simulation settings (SPEC section 3).
+/// How participants exchange their outputs (SPEC sections 3 and 3a).
+enum class CosimScheme {
+  kWaveform,  ///< windows of W macro steps, iterated to convergence (the default)
+  kJacobi,    ///< one exchange per macro step, inputs held or extrapolated: W = 1, one iteration
+};
+/// "waveform" / "jacobi".
+const char* CosimSchemeName(CosimScheme scheme);
+
+/// The largest window (macro steps): the bound of the wire's waveform sequences.
+inline constexpr std::int64_t kMaxWindowSteps = 1000;
+
+/// Co-simulation settings (SPEC sections 3 and 3a).
 struct CosimSettings {
   double t_end_s = 10.0;
   double step_s = 1e-3;  ///< macro step h
   model::IntegratorTolerances tolerances;
-  int extrapolation_order = 0;  ///< 0: inputs held over the step; 1: linear extrapolation
+  int extrapolation_order = 0;  ///< Jacobi: 0 inputs held over the step; 1 linear extrapolation
+  CosimScheme scheme = CosimScheme::kWaveform;
+  std::int64_t window_steps = 0;  ///< waveform: macro steps per window; 0: tau / h
+  double tolerance = 1e-10;       ///< waveform: largest residual accepted (signals' own units)
+  int max_iterations = 30;        ///< waveform: iterations before a window fails
 };
 
 /// A parameter sweep: one run per value of `key` (e.g. "model.J").
@@ -61,6 +76,12 @@ struct Scenario {
   std::int64_t StepCount() const;
   /// tau / h, a whole number >= 1 after validation.
   std::int64_t DelaySteps() const;
+  /// Macro steps per window: 1 for Jacobi; cosim.window, or tau / h when it is 0, for waveform.
+  std::int64_t WindowSteps() const;
+  /// Iterations a window may take: 1 for Jacobi.
+  int MaxIterations() const;
+  /// Number of windows: ceil(StepCount() / WindowSteps()).
+  std::int64_t WindowCount() const;
   /// Time of grid point k: k h (computed, never accumulated, so every process agrees bit for bit).
   double TimeAt(std::int64_t step) const { return static_cast<double>(step) * cosim.step_s; }
 };

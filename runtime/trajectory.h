@@ -1,11 +1,10 @@
 #pragma once
 /// @file
-/// Assembles the rows of trajectory.csv from participants' samples, in step order, whatever
-/// order the samples arrive in.
+/// The rows of trajectory.csv (the recorder that assembles them from converged waveforms is in
+/// runtime/window_driver.h).
 
 #include <cstdint>
 #include <functional>
-#include <map>
 #include <string>
 
 #include "runtime/messages.h"
@@ -29,27 +28,5 @@ std::string FormatRow(const TrajectoryRow& row);
 
 /// Receives complete rows in step order.
 using RowSink = std::function<void(std::int64_t step, const TrajectoryRow& row)>;
-
-/// Collects samples and emits row k as soon as left, right and crank samples of step k are all in
-/// and every earlier row has been emitted. Samples of negative steps (history) are ignored.
-class TrajectoryAssembler {
- public:
-  TrajectoryAssembler(const Scenario& scenario, RowSink sink);
-  void Add(const Sample& sample);
-  /// Next step whose row is still incomplete.
-  std::int64_t next_step() const { return next_step_; }
-
- private:
-  struct Partial {
-    TrajectoryRow row;
-    unsigned mask = 0;
-  };
-  void Flush();
-
-  Scenario scenario_;
-  RowSink sink_;
-  std::map<std::int64_t, Partial> pending_;
-  std::int64_t next_step_ = 0;
-};
 
 }  // namespace kneecosim

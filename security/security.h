@@ -64,12 +64,8 @@ inline constexpr std::array<TopicAccess, 14> kTopicAccess{{
     {"kneecosim/ready", kParticipants, kOrchestrator},
     {"kneecosim/grant", kOrchestrator, kParticipants},
     {"kneecosim/left_leg/state", kLeftLeg, kRightLeg | kCrank | kOrchestrator},
-    {"kneecosim/right_leg/state", kRightLeg, kCrank | kOrchestrator},
+    {"kneecosim/right_leg/state", kRightLeg, kLeftLeg | kCrank | kOrchestrator},
     {"kneecosim/crank/state", kCrank, kLeftLeg | kRightLeg | kOrchestrator},
-    // Each role's states in batches, for the orchestrator's trajectory.
-    {"kneecosim/left_leg/record", kLeftLeg, kOrchestrator},
-    {"kneecosim/right_leg/record", kRightLeg, kOrchestrator},
-    {"kneecosim/crank/record", kCrank, kOrchestrator},
     {"kneecosim/done", kParticipants, kOrchestrator},
     {"kneecosim/abort", kAllRoles, kAllRoles},
     // The observer reads everything and writes nothing.

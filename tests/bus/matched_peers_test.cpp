@@ -68,14 +68,14 @@ TEST(MatchedPeersTest, WriterAndReaderNameTheParticipantsTheyMatched) {
   ASSERT_NE(b.participant_id(), c.participant_id());
 
   Events events;
-  auto writer_a = std::make_unique<Writer<CrankStateMsgPubSubType>>(a, TestTopic(), kStateQos,
-                                                                    events.Notifier());
+  auto writer_a = std::make_unique<Writer<CrankWaveformMsgPubSubType>>(a, TestTopic(), kStateQos,
+                                                                       events.Notifier());
   auto& writer = *writer_a;
   std::optional<WriterId> sample_writer;
   std::mutex sample_mutex;
-  auto reader_b = std::make_unique<Reader<CrankStateMsgPubSubType>>(
+  auto reader_b = std::make_unique<Reader<CrankWaveformMsgPubSubType>>(
       b, TestTopic(), kStateQos,
-      [&](const CrankStateMsg&, const WriterId& id) {
+      [&](const CrankWaveformMsg&, const WriterId& id) {
         {
           std::lock_guard lock(sample_mutex);
           sample_writer = id;
@@ -91,8 +91,8 @@ TEST(MatchedPeersTest, WriterAndReaderNameTheParticipantsTheyMatched) {
   EXPECT_FALSE(writer.MatchedWith(a.participant_id())) << "a has no reader";
   EXPECT_FALSE(reader_b->MatchedWith(c.participant_id())) << "c has no writer";
 
-  CrankStateMsg message;
-  message.step(7);
+  CrankWaveformMsg message;
+  message.window(7);
   writer.Write(message);
   ASSERT_TRUE(events.WaitFor([&] {
     std::lock_guard lock(sample_mutex);
@@ -105,8 +105,8 @@ TEST(MatchedPeersTest, WriterAndReaderNameTheParticipantsTheyMatched) {
   }
 
   // A second reader, in c: both are matched; then b's goes and only c's is left.
-  Reader<CrankStateMsgPubSubType> reader_c(
-      c, TestTopic(), kStateQos, [](const CrankStateMsg&) {}, events.Notifier());
+  Reader<CrankWaveformMsgPubSubType> reader_c(
+      c, TestTopic(), kStateQos, [](const CrankWaveformMsg&) {}, events.Notifier());
   ASSERT_TRUE(events.WaitFor([&] {
     return writer.MatchedWith(c.participant_id()) && reader_c.MatchedWith(a.participant_id());
   }));

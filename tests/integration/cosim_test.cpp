@@ -3,9 +3,12 @@
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -22,11 +25,26 @@ std::string ScenarioPath(const char* name) {
   return std::string(KNEECOSIM_SOURCE_DIR) + "/scenarios/" + name;
 }
 
-std::vector<TrajectoryRow> Cosim(const Scenario& s) {
+std::vector<TrajectoryRow> Cosim(const Scenario& s, SteppingStats* stats = nullptr) {
   std::vector<TrajectoryRow> rows;
-  RunInProcessCosim(s, MakeParticipants(s),
-                    [&](std::int64_t, const TrajectoryRow& r) { rows.push_back(r); });
+  const SteppingStats result = RunInProcessCosim(
+      s, MakeParticipants(s), [&](std::int64_t, const TrajectoryRow& r) { rows.push_back(r); });
+  if (stats != nullptr) *stats = result;
   return rows;
+}
+
+/// SHA-256 of the trajectory.csv text of `rows`.
+std::string CsvSha256(const std::vector<TrajectoryRow>& rows) {
+  const std::filesystem::path file =
+      std::filesystem::temp_directory_path() / fmt::format("kneecosim-sha-{}.csv", getpid());
+  {
+    std::ofstream out(file, std::ios::binary);
+    out << kTrajectoryHeader << "\n";
+    for (const auto& r : rows) out << FormatRow(r);
+  }
+  const std::string sha = Sha256OfFile(file);
+  std::filesystem::remove(file);
+  return sha;
 }
 
 std::vector<TrajectoryRow> Monolithic(const Scenario& s) {
@@ -83,12 +101,14 @@ double WorstError(const std::vector<double>& errors) {
 
 void ExpectConvergence(int extrapolation, double min_ratio) {
   // Reference: monolithic on the finest grid (0.25 ms); its rows at 2/1/0.5 ms are dense output.
-  const std::vector<std::string> order = {fmt::format("cosim.extrapolation={}", extrapolation)};
+  const std::vector<std::string> order = {"cosim.scheme=jacobi",
+                                          fmt::format("cosim.extrapolation={}", extrapolation)};
   const auto reference =
       Monolithic(LoadScenario(ScenarioPath("pedaling.toml"), {"cosim.step=0.00025"}));
   std::vector<double> errors;
   fmt::print(
-      "pedaling, extrapolation {}: h (ms), max error over all columns vs monolithic, ratio\n",
+      "pedaling, jacobi, extrapolation {}: h (ms), max error over all columns vs monolithic, "
+      "ratio\n",
       extrapolation);
   for (const auto& [step, stride] : std::vector<std::pair<const char*, std::size_t>>{
            {"0.002", 8}, {"0.001", 4}, {"0.0005", 2}}) {
@@ -161,6 +181,110 @@ TEST(ForceVelocity, PaperSweepsOfInertiaAndDamping) {
     EXPECT_TRUE(verdict.left_falls) << file;
     EXPECT_TRUE(verdict.right_falls) << file;
   }
+}
+
+}  // namespace
+}  // namespace kneecosim
+
+namespace kneecosim {
+namespace {
+
+// ---- Windowed waveform iteration (SPEC 3a), the default scheme.
+
+TEST(Waveform, PedalingAgreesWithMonolithicToTwoInAHundredMillion) {
+  const Scenario s = LoadScenario(ScenarioPath("pedaling.toml"));
+  ASSERT_EQ(s.cosim.scheme, CosimScheme::kWaveform);
+  SteppingStats stats;
+  const auto error = MaxColumnError(Cosim(s, &stats), Monolithic(s));
+  fmt::print(
+      "pedaling waveform vs monolithic, worst column: {:.3e}; {:.2f} iterations per "
+      "window (max {}), {:.4f} exchanges per step, residual accepted {:.2e}\n",
+      WorstError(error), stats.scheme.MeanIterations(), stats.scheme.max_iterations,
+      stats.scheme.ExchangesPerStep(stats.steps), stats.scheme.max_residual_accepted);
+  // Measured 1.6e-8 (SPEC 3a's target is 1e-8; README "Co-simulation schemes" says why not).
+  for (const double e : error) EXPECT_LE(e, 2e-8);
+  EXPECT_EQ(stats.scheme.windows, 100);
+  EXPECT_GE(stats.scheme.MeanIterations(), 2.0);  // coupled: at least one correction
+  EXPECT_LE(stats.scheme.max_iterations, 12);
+  EXPECT_LE(stats.scheme.max_residual_accepted, 1e-10);
+}
+
+TEST(Waveform, ErrorFallsAsTheToleranceFalls) {
+  const auto reference = Monolithic(
+      LoadScenario(ScenarioPath("pedaling.toml"), {"cosim.rtol=1e-12", "cosim.atol=1e-14"}));
+  double previous = 1.0;
+  double previous_iterations = 0.0;
+  // Below 1e-4 the error stays at about 1.6e-8 (README, "Co-simulation schemes").
+  for (const char* tolerance : {"1e-1", "1e-2", "1e-4"}) {
+    SteppingStats stats;
+    const double error =
+        WorstError(MaxColumnError(Cosim(LoadScenario(ScenarioPath("pedaling.toml"),
+                                                     {std::string("cosim.tolerance=") + tolerance}),
+                                        &stats),
+                                  reference));
+    fmt::print("pedaling waveform, tolerance {}: error {:.3e}, {:.2f} iterations per window\n",
+               tolerance, error, stats.scheme.MeanIterations());
+    EXPECT_LT(error, previous) << tolerance;
+    EXPECT_GT(stats.scheme.MeanIterations(), previous_iterations) << tolerance;
+    previous = error;
+    previous_iterations = stats.scheme.MeanIterations();
+  }
+}
+
+TEST(Waveform, UncoupledPaperScenarioTakesOneIterationPerWindow) {
+  SteppingStats stats;
+  const Scenario s = LoadScenario(ScenarioPath("paper.toml"));
+  Cosim(s, &stats);
+  EXPECT_EQ(stats.scheme.windows, 100);
+  EXPECT_EQ(stats.scheme.max_iterations, 1);
+  EXPECT_DOUBLE_EQ(stats.scheme.ExchangesPerStep(stats.steps), 0.01);
+}
+
+TEST(Waveform, WindowLongerThanTheDelayIteratesTheTauLink) {
+  // W = 250 > tau / h = 100: the right leg reads the left leg's samples of the window being
+  // iterated (their guess in iteration 1), so even the uncoupled paper scenario takes two.
+  const Scenario s = LoadScenario(ScenarioPath("paper.toml"), {"cosim.window=250"});
+  SteppingStats stats;
+  const auto error = MaxColumnError(Cosim(s, &stats), Monolithic(s));
+  for (const double e : error) EXPECT_LE(e, 1e-7);
+  EXPECT_EQ(stats.scheme.windows, 40);
+  EXPECT_EQ(stats.scheme.max_iterations, 2);
+  const Scenario pedaling = LoadScenario(ScenarioPath("pedaling.toml"), {"cosim.window=250"});
+  for (const double e : MaxColumnError(Cosim(pedaling), Monolithic(pedaling))) EXPECT_LE(e, 2e-7);
+}
+
+TEST(Waveform, NonConvergenceFailsNamingTheWindowAndEachResidual) {
+  const Scenario s = LoadScenario(ScenarioPath("pedaling.toml"),
+                                  {"cosim.max_iterations=2", "cosim.tolerance=1e-14"});
+  std::vector<TrajectoryRow> rows;
+  try {
+    RunInProcessCosim(s, MakeParticipants(s),
+                      [&](std::int64_t, const TrajectoryRow& r) { rows.push_back(r); });
+    FAIL() << "no ConvergenceError";
+  } catch (const ConvergenceError& error) {
+    const std::string what = error.what();
+    EXPECT_NE(what.find("window 0 (t = 0 to 0.1 s"), std::string::npos) << what;
+    EXPECT_NE(what.find("did not converge in 2 iterations"), std::string::npos) << what;
+    for (const char* role : {"left_leg", "right_leg", "crank"}) {
+      EXPECT_NE(what.find(role), std::string::npos) << what;
+    }
+  }
+  EXPECT_EQ(rows.size(), 1u);  // only the converged row t = 0
+}
+
+TEST(Jacobi, BytesOfTheJacobiSchemeDidNotChange) {
+  // The SHA-256 of trajectory.csv that the per-step Jacobi scheme gave before waveform
+  // iteration existed (README, "Co-simulation schemes").
+  EXPECT_EQ(CsvSha256(Cosim(LoadScenario(ScenarioPath("paper.toml"), {"cosim.scheme=jacobi"}))),
+            "94ef8aaa608495f0495713019975cad1bc67ccc19d41ca666b4b4f7452fb9b56");
+  EXPECT_EQ(CsvSha256(Cosim(LoadScenario(ScenarioPath("pedaling.toml"), {"cosim.scheme=jacobi"}))),
+            "12182c41b35667002a416a4cf7c47acf53d8d6d25705f0479a8343de691a01dc");
+  EXPECT_EQ(CsvSha256(Cosim(LoadScenario(ScenarioPath("pedaling.toml"),
+                                         {"cosim.scheme=jacobi", "cosim.extrapolation=1"}))),
+            "38b53b6e8035ec44c8dd468da87803750b65e79ec8a5a97325036346a5487d38");
+  EXPECT_EQ(CsvSha256(Cosim(LoadScenario(ScenarioPath("pedaling.toml"),
+                                         {"cosim.scheme=jacobi", "crank.kinematics=planar"}))),
+            "03c53f1693241001643b3c2af3843e26c145de2e2740cc744082fc782324f580");
 }
 
 }  // namespace

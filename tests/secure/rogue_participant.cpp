@@ -33,11 +33,9 @@
 #include "security/security.h"
 
 namespace fdds = eprosima::fastdds::dds;
-using kneecosim::CrankRecordEntry;
-using kneecosim::CrankRecordMsg;
-using kneecosim::CrankRecordMsgPubSubType;
-using kneecosim::CrankStateMsg;
-using kneecosim::CrankStateMsgPubSubType;
+using kneecosim::CrankPoint;
+using kneecosim::CrankWaveformMsg;
+using kneecosim::CrankWaveformMsgPubSubType;
 using ReturnCode_t = eprosima::fastrtps::types::ReturnCode_t;
 
 namespace {
@@ -53,7 +51,7 @@ bool Running(std::chrono::steady_clock::time_point deadline) {
 
 struct CountingReader final : fdds::DataReaderListener {
   void on_data_available(fdds::DataReader* reader) override {
-    CrankStateMsg message;
+    CrankWaveformMsg message;
     fdds::SampleInfo info;
     while (reader->take_next_sample(&message, &info) == ReturnCode_t::RETCODE_OK) {
       if (info.valid_data) ++samples;
@@ -118,7 +116,7 @@ int main(int argc, char** argv) {
     std::printf("participant refused\n");
     return 3;
   }
-  fdds::TypeSupport type(new CrankStateMsgPubSubType());
+  fdds::TypeSupport type(new CrankWaveformMsgPubSubType());
   type.register_type(participant);
   fdds::Topic* topic = participant->create_topic("kneecosim/crank/state", type.get_type_name(),
                                                  fdds::TOPIC_QOS_DEFAULT);
@@ -155,12 +153,6 @@ int main(int argc, char** argv) {
     writer_qos.reliable_writer_qos().times.heartbeatPeriod =
         eprosima::fastrtps::Duration_t(0, 100'000'000);
     fdds::DataWriter* writer = publisher->create_datawriter(topic, writer_qos, &writer_listener);
-    fdds::TypeSupport record_type(new CrankRecordMsgPubSubType());
-    record_type.register_type(participant);
-    fdds::Topic* record_topic = participant->create_topic(
-        "kneecosim/crank/record", record_type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
-    fdds::DataWriter* record_writer =
-        publisher->create_datawriter(record_topic, writer_qos, &writer_listener);
     // A forged crank: steps 0..N-1 over and over (--steps, default 2000; at about 4,000 samples/s
     // forged steps land ahead of the real ones of a run of N steps), the right run id, a wild
     // reference angle. It would change the legs' inputs and the recorded crank if anyone accepted
@@ -169,28 +161,24 @@ int main(int argc, char** argv) {
     long step = 0;
     while (Running(deadline)) {
       for (int i = 0; i < 50; ++i, ++step) {
-        CrankStateMsg message;
+        // A forged waveform of "window" step: iteration 1 (and 2), one wild point. The legs and
+        // the orchestrator would take it as the crank's if they accepted its writer.
+        CrankWaveformMsg message;
         std::memset(message.run_id().data(), 0, message.run_id().size());
         std::memcpy(message.run_id().data(), run_id.data(),
                     std::min(run_id.size(), message.run_id().size() - 1));
-        message.step(step % forged_steps);
-        message.theta_rad(1000.0);
-        message.omega_rad_s(1000.0);
-        message.q_ref_rad({5.0, -5.0});
-        message.q_ref_rate_rad_s({50.0, -50.0});
+        message.window(step % forged_steps);
+        message.iteration(1 + static_cast<int>(step % 2));
+        message.residual(0.0);
+        CrankPoint point;
+        point.step(step % forged_steps + 1);
+        point.theta_rad(1000.0);
+        point.omega_rad_s(1000.0);
+        point.alpha_rad_s2(1000.0);
+        point.q_ref_rad({5.0, -5.0});
+        point.q_ref_rate_rad_s({50.0, -50.0});
+        message.points().push_back(point);
         if (writer->write(&message)) ++samples;
-        // The same forgery as a record of the crank, which would change trajectory.csv.
-        CrankRecordMsg record;
-        record.run_id() = message.run_id();
-        record.step(message.step());
-        CrankRecordEntry entry;
-        entry.step(message.step());
-        entry.theta_rad(message.theta_rad());
-        entry.omega_rad_s(message.omega_rad_s());
-        entry.q_ref_rad(message.q_ref_rad());
-        entry.q_ref_rate_rad_s(message.q_ref_rate_rad_s());
-        record.entries().push_back(entry);
-        if (record_writer->write(&record)) ++samples;
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(12));
     }

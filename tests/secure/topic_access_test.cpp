@@ -34,12 +34,9 @@ TEST(TopicAccess, EveryDdsTopicIsInTheTableWithTheRightRoles) {
       {bus::kConfigTopic, kOrchestrator, kParticipants},
       {bus::kReadyTopic, kParticipants, kOrchestrator},
       {bus::kGrantTopic, kOrchestrator, kParticipants},
-      {bus::kLeftLegStateTopic, kLeftLeg, kRightLeg | kCrank},
-      {bus::kRightLegStateTopic, kRightLeg, kCrank},
-      {bus::kCrankStateTopic, kCrank, kLeftLeg | kRightLeg},
-      {bus::kLeftLegRecordTopic, kLeftLeg, kOrchestrator},
-      {bus::kRightLegRecordTopic, kRightLeg, kOrchestrator},
-      {bus::kCrankRecordTopic, kCrank, kOrchestrator},
+      {bus::kLeftLegStateTopic, kLeftLeg, kRightLeg | kCrank | kOrchestrator},
+      {bus::kRightLegStateTopic, kRightLeg, kLeftLeg | kCrank | kOrchestrator},
+      {bus::kCrankStateTopic, kCrank, kLeftLeg | kRightLeg | kOrchestrator},
       {bus::kDoneTopic, kParticipants, kOrchestrator},
       {bus::kAbortTopic, kAllRoles, kAllRoles},
   };
@@ -56,8 +53,7 @@ TEST(TopicAccess, EveryDdsTopicIsInTheTableWithTheRightRoles) {
 
 TEST(TopicAccess, NoRoleMayPublishAnotherRolesState) {
   for (const char* topic :
-       {bus::kLeftLegStateTopic, bus::kRightLegStateTopic, bus::kCrankStateTopic,
-        bus::kLeftLegRecordTopic, bus::kRightLegRecordTopic, bus::kCrankRecordTopic}) {
+       {bus::kLeftLegStateTopic, bus::kRightLegStateTopic, bus::kCrankStateTopic}) {
     const TopicAccess* row = Find(topic);
     ASSERT_NE(row, nullptr) << topic;
     EXPECT_EQ(__builtin_popcount(row->publishers), 1) << topic;

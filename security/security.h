@@ -57,7 +57,7 @@ struct TopicAccess {
 
 /// The access policy. Topic names as in dds/bus.h (README.md, "Over DDS"); a topic missing here
 /// cannot be used at all once security is on.
-inline constexpr std::array<TopicAccess, 14> kTopicAccess{{
+inline constexpr std::array<TopicAccess, 11> kTopicAccess{{
     {"kneecosim/announce", kParticipants, kOrchestrator},
     {"kneecosim/announce_ack", kOrchestrator, kParticipants},
     {"kneecosim/config", kOrchestrator, kParticipants},

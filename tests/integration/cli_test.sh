@@ -86,7 +86,7 @@ set +e
 status=$?
 set -e
 check "solver failure exits 1" test $status -eq 1
-check "solver failure names the role and step" grep -q "left_leg: CVode failed.*(step 0)" fault.err
+check "solver failure names the role and window" grep -q "left_leg: CVode failed.*iteration 1 of window 0" fault.err
 check "solver failure leaves no complete-looking CSV" test ! -e fault/trajectory.csv
 check "solver failure keeps the partial CSV" test -s fault/trajectory.csv.partial
 check "run.json says aborted" grep -q '"status": "aborted"' fault/run.json

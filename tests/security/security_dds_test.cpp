@@ -460,8 +460,10 @@ TEST_F(SecureDdsTest, LocalPermissionChecksRefuseWhatTheTableDoesNotGrant) {
       << "only the orchestrator grants steps";
 
   EXPECT_EQ(left_leg.CreateWriter("kneecosim/crank/state").writer, nullptr);
-  EXPECT_EQ(left_leg.CreateReader("kneecosim/right_leg/state").reader, nullptr)
-      << "left_leg does not read right_leg's state";
+  EXPECT_NE(left_leg.CreateReader("kneecosim/right_leg/state").reader, nullptr)
+      << "left_leg reads right_leg's waveforms (their residuals decide a window)";
+  EXPECT_EQ(left_leg.CreateReader("kneecosim/announce").reader, nullptr)
+      << "left_leg does not read the announces";
   EXPECT_NE(left_leg.CreateWriter(kLeftLegState).writer, nullptr);
   EXPECT_EQ(left_leg.CreateWriter("elsewhere/state").writer, nullptr)
       << "a topic outside the governance cannot be used";

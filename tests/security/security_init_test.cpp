@@ -292,20 +292,20 @@ TEST_F(SecurityInitTest, PermissionsGrantEachIdentityExactlyItsTopics) {
 
   // The table read independently: what each role writes and reads.
   const std::vector<std::string> left_leg_publishes{
-      "kneecosim/announce",        "kneecosim/ready", "kneecosim/left_leg/state",
-      "kneecosim/left_leg/record", "kneecosim/done",  "kneecosim/abort"};
+      "kneecosim/announce", "kneecosim/ready", "kneecosim/left_leg/state", "kneecosim/done",
+      "kneecosim/abort"};
   EXPECT_EQ(TopicsOf(GrantOf(permissions, "left_leg"), "publish"), left_leg_publishes);
-  const std::vector<std::string> left_leg_subscribes{"kneecosim/announce_ack", "kneecosim/config",
-                                                     "kneecosim/grant", "kneecosim/crank/state",
-                                                     "kneecosim/abort"};
+  const std::vector<std::string> left_leg_subscribes{
+      "kneecosim/announce_ack",    "kneecosim/config",      "kneecosim/grant",
+      "kneecosim/right_leg/state", "kneecosim/crank/state", "kneecosim/abort"};
   EXPECT_EQ(TopicsOf(GrantOf(permissions, "left_leg"), "subscribe"), left_leg_subscribes);
   const std::vector<std::string> right_leg_subscribes{
       "kneecosim/announce_ack",   "kneecosim/config",      "kneecosim/grant",
       "kneecosim/left_leg/state", "kneecosim/crank/state", "kneecosim/abort"};
   EXPECT_EQ(TopicsOf(GrantOf(permissions, "right_leg"), "subscribe"), right_leg_subscribes);
-  const std::vector<std::string> crank_publishes{"kneecosim/announce",    "kneecosim/ready",
-                                                 "kneecosim/crank/state", "kneecosim/crank/record",
-                                                 "kneecosim/done",        "kneecosim/abort"};
+  const std::vector<std::string> crank_publishes{"kneecosim/announce", "kneecosim/ready",
+                                                 "kneecosim/crank/state", "kneecosim/done",
+                                                 "kneecosim/abort"};
   EXPECT_EQ(TopicsOf(GrantOf(permissions, "crank"), "publish"), crank_publishes);
   const std::vector<std::string> orchestrator_publishes{
       "kneecosim/announce_ack", "kneecosim/config", "kneecosim/grant", "kneecosim/abort"};

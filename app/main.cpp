@@ -40,6 +40,7 @@ struct RunOptions {
   std::string run_id;
   double join_timeout_s = 10.0;
   bool no_plots = false;
+  double pace = 0.0;  ///< simulated seconds per wall second; 0: as fast as it goes
   std::string security_dir;
   std::string discovery_server;  ///< HOST:PORT, or "auto"
 };
@@ -52,6 +53,7 @@ int Run(const RunOptions& options) {
   dds_options.domain_id = options.domain;
   dds_options.transport = ParseDdsTransport(options.dds_transport);
   dds_options.join_timeout_s = options.join_timeout_s;
+  dds_options.pace = options.pace;
   if (!options.run_id.empty()) ValidateRunId(options.run_id);
   dds_options.run_id = options.run_id.empty() ? MakeRunId() : options.run_id;
   // Multi-host options (README.md, "Running on several machines"): the four processes need every
@@ -83,7 +85,7 @@ int Run(const RunOptions& options) {
   const auto make_stepper = [&](const Scenario& point) {
     if (options.mode == "monolithic") return MonolithicStepper(point);
     if (dds) return LocalDdsStepper(point, dds_options, kDefaultGrantLead);
-    return InProcessStepper(point);
+    return InProcessStepper(point, options.pace);
   };
   const fs::path folder = CreateOutputFolder(options.out, scenario.name);
   if (scenario.sweep) return RunSweep(description, folder, make_stepper) ? 0 : 1;
@@ -142,6 +144,10 @@ int main(int argc, char** argv) {
                   "Seconds the orchestrator waits for the three participants")
       ->check(CLI::PositiveNumber);
   run->add_flag("--no-plots", run_options.no_plots, "Skip the PNG plots");
+  run->add_option("--pace", run_options.pace,
+                  "At most this many simulated seconds per wall second (1: real time), e.g. to "
+                  "watch a run; the bytes do not change. Default: as fast as it goes")
+      ->check(CLI::PositiveNumber);
   run->add_option("--security", run_options.security_dir,
                   "DDS Security folder from `kneecosim security init DIR`: every process "
                   "authenticates with its role's certificate; topics access-controlled, encrypted");

@@ -288,6 +288,10 @@ int LaunchDdsRun(const DdsLaunch& launch) {
     orchestrator.push_back(std::to_string(launch.grant_lead));
   }
   if (launch.no_plots) orchestrator.push_back("--no-plots");
+  if (launch.options.pace > 0.0) {
+    orchestrator.push_back("--pace");
+    orchestrator.push_back(fmt::format("{}", launch.options.pace));
+  }
 
   ChildProcesses children;
   const pid_t primary = children.Spawn("kneecosim-orchestrator", orchestrator);

@@ -149,6 +149,10 @@ int main(int argc, char** argv) {
                  "Steps granted ahead of the last complete row")
       ->check(CLI::Range(1, 100000));
   app.add_flag("--no-plots", options.no_plots, "Skip the PNG plots");
+  app.add_option("--pace", options.dds.pace,
+                 "At most this many simulated seconds per wall second (1: real time): the grants "
+                 "are paced; the bytes do not change. Default: as fast as it goes")
+      ->check(CLI::PositiveNumber);
   AddMultihostOptions(app, options.dds);
   app.add_flag("--start-discovery-server", options.start_discovery_server,
                "Serve as the Discovery Server (in this process) on the --discovery-server "

@@ -179,10 +179,10 @@ RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
   return result;
 }
 
-Stepper InProcessStepper(const Scenario& scenario) {
-  return [scenario](const RowSink& sink, const ProgressCallback& progress, nlohmann::ordered_json&,
-                    nlohmann::ordered_json&) {
-    return RunInProcessCosim(scenario, MakeParticipants(scenario), sink, progress);
+Stepper InProcessStepper(const Scenario& scenario, double pace) {
+  return [scenario, pace](const RowSink& sink, const ProgressCallback& progress,
+                          nlohmann::ordered_json&, nlohmann::ordered_json&) {
+    return RunInProcessCosim(scenario, MakeParticipants(scenario), sink, progress, pace);
   };
 }
 

@@ -44,8 +44,8 @@ struct RecordedRun {
 RecordedRun RecordRun(const RunDescription& description, const std::filesystem::path& folder,
                       const Stepper& stepper);
 
-/// Stepper for --transport inproc --mode cosim.
-Stepper InProcessStepper(const Scenario& scenario);
+/// Stepper for --transport inproc --mode cosim; `pace` as RunInProcessCosim's.
+Stepper InProcessStepper(const Scenario& scenario, double pace = 0.0);
 /// Stepper for --mode monolithic.
 Stepper MonolithicStepper(const Scenario& scenario);
 

@@ -137,9 +137,23 @@ WaveformStore::WaveformStore(const Scenario& scenario, const CouplingPlan& plan)
 bool WaveformStore::Insert(const Waveform& waveform) {
   const WaveformKey key{waveform.role, waveform.window, waveform.iteration};
   if (waveforms_.contains(key)) return false;
-  if (waveform.window < discarded_windows_) return false;  // of a window long settled
+  const bool converged_on_arrival = waveform.window < 0 || !plan_.Iterates(waveform.role);
+  if (waveform.window < discarded_windows_) {
+    // A late copy (a transport repairs a lost sample while the consumer worked on): its points
+    // may still be needed (the tau link reads 100 steps back), the waveform itself is not.
+    if (converged_on_arrival && waveform.iteration <= 1) {
+      Converge(waveform);
+      return true;
+    }
+    const auto it = decided_.find(waveform.window);
+    if (it != decided_.end() && it->second.first == waveform.iteration) {
+      Converge(waveform);
+      return true;
+    }
+    return false;
+  }
   const Waveform& stored = waveforms_.emplace(key, waveform).first->second;
-  if (waveform.window < 0 || !plan_.Iterates(waveform.role)) {
+  if (converged_on_arrival) {
     if (waveform.iteration <= 1) Converge(stored);
   } else if (waveform.window < settled_windows_) {
     // Decided before this role's waveform came (its residual did not count).
@@ -213,6 +227,7 @@ void WaveformStore::ThrowIfFailed(std::int64_t window) const {
 
 void WaveformStore::Converge(const Waveform& waveform) {
   for (const Sample& point : waveform.points) {
+    if (StepOf(point) < discarded_steps_) continue;
     converged_.emplace(std::pair{RoleOf(point), StepOf(point)}, point);
   }
 }
@@ -257,8 +272,11 @@ void WaveformStore::DiscardBefore(std::int64_t step, std::int64_t window) {
   for (auto it = waveforms_.begin(); it != waveforms_.end();) {
     it = std::get<1>(it->first) < window ? waveforms_.erase(it) : std::next(it);
   }
-  decided_.erase(decided_.begin(), decided_.lower_bound(window));
+  // Decisions are kept longer: a late final waveform of a role whose residual did not count
+  // still needs its window's decision.
+  decided_.erase(decided_.begin(), decided_.lower_bound(window - kDecisionsKept));
   discarded_windows_ = std::max(discarded_windows_, window);
+  discarded_steps_ = std::max(discarded_steps_, step);
 }
 
 // ---- WindowInputs

@@ -20,6 +20,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <map>
 #include <optional>
 #include <span>
@@ -157,7 +158,9 @@ class WaveformStore {
   std::map<std::pair<Role, std::int64_t>, Sample> converged_;
   std::map<std::int64_t, std::pair<int, double>> decided_;  ///< window -> iteration, residual
   std::int64_t settled_windows_ = 0;
-  std::int64_t discarded_windows_ = -1;  ///< waveforms of windows before it are dropped
+  std::int64_t discarded_windows_ = -1;  ///< waveforms of windows before it are not kept
+  std::int64_t discarded_steps_ = std::numeric_limits<std::int64_t>::min();  ///< nor samples
+  static constexpr std::int64_t kDecisionsKept = 4096;
 };
 
 /// The inputs one participant reads while it integrates one iteration of one window: a sample

@@ -69,7 +69,8 @@ compare_with_inproc() {
 run_id="inspect-test-$domain-$$"
 case $case_name in
   topics)
-    start_run paper --set cosim.t_end=10
+    # Paced (2x real time: 5 s): unpaced, a waveform run is over in a fraction of a second.
+    start_run paper --set cosim.t_end=10 --pace 2
     wait_until_stepping
     "$inspect" topics --domain "$domain" --wait 1.5 >"$work/topics.out" 2>"$work/topics.log" ||
       fail "topics exited non-zero"
@@ -84,11 +85,9 @@ case $case_name in
     for expected in \
       "kneecosim/config +kneecosim::RunConfigMsg +1 +3 .*w:TRANSIENT_LOCAL" \
       "kneecosim/grant +kneecosim::StepGrantMsg +1 +3 " \
-      "kneecosim/left_leg/state +kneecosim::LegStateMsg +1 +2 +r:RELIABLE w:RELIABLE +r:VOLATILE w:VOLATILE" \
-      "kneecosim/right_leg/state +kneecosim::LegStateMsg +1 +1 " \
-      "kneecosim/crank/state +kneecosim::CrankStateMsg +1 +2 " \
-      "kneecosim/left_leg/record +kneecosim::LegRecordMsg +1 +1 " \
-      "kneecosim/crank/record +kneecosim::CrankRecordMsg +1 +1 " \
+      "kneecosim/left_leg/state +kneecosim::LegWaveformMsg +1 +3 +r:RELIABLE w:RELIABLE +r:VOLATILE w:VOLATILE" \
+      "kneecosim/right_leg/state +kneecosim::LegWaveformMsg +1 +3 " \
+      "kneecosim/crank/state +kneecosim::CrankWaveformMsg +1 +3 " \
       "kneecosim/abort +kneecosim::AbortMsg +4 +4 "; do
       grep -Eq "^  $expected" "$work/topics.out" || fail "topics lacks a line like '$expected'"
     done
@@ -99,7 +98,7 @@ case $case_name in
   echo)
     start_tool echo_json echo kneecosim/left_leg/state --domain "$domain" --format json --count 5
     json_pid=$last_pid
-    start_tool echo_csv echo kneecosim/crank/record --domain "$domain" --format csv --count 2 \
+    start_tool echo_csv echo kneecosim/crank/state --domain "$domain" --format csv --count 2 \
       --run-id "$run_id"
     csv_pid=$last_pid
     start_tool echo_text echo kneecosim/config --domain "$domain" --count 1
@@ -110,26 +109,34 @@ case $case_name in
     wait_for "$csv_pid" 30 || fail "echo --format csv did not print 2 samples"
     wait_for "$text_pid" 30 || fail "echo of kneecosim/config did not print it"
     wait_for "$run_pid" 60 || fail "the run failed with echo attached"
-    [[ $(wc -l <"$work/echo_json.out") -eq 5 ]] || fail "echo --count 5 printed $(wc -l <"$work/echo_json.out") lines"
-    python3 - "$work/echo_json.out" "$run_id" <<'EOF' || fail "echo --format json is not JSON"
+    python3 - "$work/echo_json.out" "$run_id" <<'EOF' || fail "echo --format json: not 5 waveform samples of JSON lines"
 import json, sys
+samples = set()
 for line in open(sys.argv[1]):
-    sample = json.loads(line)
-    assert sample["run_id"] == sys.argv[2] and sample["role"] == "left_leg", sample
-    assert set(sample) == {"run_id", "step", "role", "q_rad", "qdot_rad_s", "drive_torque",
-                           "kink_torque", "kink_torque_rate"}, sample
+    point = json.loads(line)
+    assert point["run_id"] == sys.argv[2] and point["role"] == "left_leg", point
+    assert set(point) == {"run_id", "window", "iteration", "residual", "step", "role", "q_rad",
+                          "qdot_rad_s", "qddot_rad_s2", "drive_torque", "kink_torque",
+                          "kink_torque_rate"}, point
+    samples.add((point["window"], point["iteration"]))
+# One line per macro point; --count counts samples (waveforms: the initial one, window -1, then
+# one a window: the paper scenario takes one iteration). BEST_EFFORT may lose one.
+assert len(samples) == 5 and all(i == (0 if w < 0 else 1) for w, i in samples), samples
 EOF
-    head -n 1 "$work/echo_csv.out" | grep -q "^run_id,step,theta_rad,omega_rad_s,q_ref_left_rad" ||
+    head -n 1 "$work/echo_csv.out" |
+      grep -q "^run_id,window,iteration,residual,step,theta_rad,omega_rad_s,alpha_rad_s2,q_ref_left_rad" ||
       fail "echo --format csv has no header"
-    # Two batches of up to 32 steps each, one line per step.
-    (($(wc -l <"$work/echo_csv.out") >= 3)) || fail "echo --format csv printed too few rows"
-    grep -q "^run_id=$run_id step=-1 protocol_version=1 build_id=.* step_count=2000 scenario_json=" \
+    # The header and two samples, a line a point: the initial waveform has one, a window 100.
+    lines=$(wc -l <"$work/echo_csv.out")
+    ((lines >= 3 && lines <= 201)) || fail "echo --format csv printed $lines lines"
+    grep -q "^run_id=$run_id step=-1 protocol_version=2 build_id=.* step_count=2000 scenario_json=" \
       "$work/echo_text.out" || fail "echo of kneecosim/config: unexpected text"
     compare_with_inproc paper --set cosim.t_end=2
     ;;
 
   hz)
-    start_run paper --set cosim.t_end=10
+    # Jacobi: one waveform sample per step, the per-step rate hz is made for.
+    start_run paper --set cosim.t_end=10 --set cosim.scheme=jacobi
     wait_until_stepping
     "$inspect" hz kneecosim/crank/state --domain "$domain" --window 0.5 --count 2 \
       >"$work/hz.out" 2>"$work/hz.log" || fail "hz exited non-zero"
@@ -159,33 +166,27 @@ import csv, sys
 trajectory = list(csv.DictReader(open(sys.argv[1])))
 def rows(name):
     return {int(r["step"]): r for r in csv.DictReader(open(f"{sys.argv[2]}/{name}.csv"))}
-left, right = rows("kneecosim_left_leg_record"), rows("kneecosim_right_leg_record")
-crank = rows("kneecosim_crank_record")
-states = {n: rows(f"kneecosim_{n}_state") for n in ("left_leg", "right_leg", "crank")}
+# The waveform topics, read RELIABLE: every sample. The paper scenario takes one iteration a
+# window, so each step is in exactly one sample.
+left, right = rows("kneecosim_left_leg_state"), rows("kneecosim_right_leg_state")
+crank = rows("kneecosim_crank_state")
 checked_states = 0
 for step, row in enumerate(trajectory):
-    for side, record, state in (("left", left, states["left_leg"]),
-                                ("right", right, states["right_leg"])):
-        for table in (record, state):
-            if table is state and step not in state:
-                continue  # the state topics are read BEST_EFFORT
-            r = table[step]
-            got = (r["q_rad"], r["qdot_rad_s"], r["drive_torque"])
-            want = (row[f"{side}_q"], row[f"{side}_qdot"], row[f"{side}_torque"])
-            assert got == want, (side, step, got, want)
-            checked_states += table is state
-    for table in (crank, states["crank"]):
-        if table is states["crank"] and step not in table:
-            continue
-        got = (table[step]["theta_rad"], table[step]["omega_rad_s"])
-        assert got == (row["crank_theta"], row["crank_omega"]), ("crank", step, got)
+    for side, table in (("left", left), ("right", right)):
+        r = table[step]
+        got = (r["q_rad"], r["qdot_rad_s"], r["drive_torque"])
+        want = (row[f"{side}_q"], row[f"{side}_qdot"], row[f"{side}_torque"])
+        assert got == want, (side, step, got, want)
+        checked_states += 1
+    got = (crank[step]["theta_rad"], crank[step]["omega_rad_s"])
+    assert got == (row["crank_theta"], row["crank_omega"]), ("crank", step, got)
 grants = list(csv.DictReader(open(f"{sys.argv[2]}/kneecosim_grant.csv")))
 rosters = {(g["roster_left_leg"], g["roster_right_leg"], g["roster_crank"]) for g in grants}
 assert len(rosters) == 1, ("the roster changed during the run", rosters)
 roster = rosters.pop()
 assert len(set(roster)) == 3 and all(len(p.split(".")) == 12 for p in roster), roster
 assert "00.00.00.00.00.00.00.00.00.00.00.00" not in roster, roster
-print(f"{len(trajectory)} steps equal in the record files; {checked_states} leg state rows too; "
+print(f"{len(trajectory)} steps equal in the recorded waveforms ({checked_states} leg rows); "
       f"roster {roster}")
 EOF
     compare_with_inproc paper --set cosim.t_end=2

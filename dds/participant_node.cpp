@@ -90,7 +90,14 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
       leg_writer = std::make_unique<Writer<LegWaveformMsgPubSubType>>(domain, StateTopic(role),
                                                                       kStateQos, Notifier());
     }
-    for (const Role input : OtherRoles(role)) {
+  }
+
+  /// The readers of the state topics this role hears (CouplingPlan::HeardRoles), once the run's
+  /// scenario is known: Jacobi's left leg never reads the right leg, and in the paper scenario
+  /// (k = d = 0) only the right leg reads anyone (the left leg, on the tau link).
+  void CreateStateReaders(const Scenario& scenario) {
+    plan.emplace(scenario);
+    for (const Role input : plan->HeardRoles(role)) {
       if (input == Role::kCrank) {
         crank_reader = std::make_unique<Reader<CrankWaveformMsgPubSubType>>(
             domain, StateTopic(input), kStateQos,
@@ -107,6 +114,16 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
             Notifier());
       }
     }
+  }
+
+  /// The other roles that read this role's waveforms.
+  std::vector<Role> Readers() const {
+    std::vector<Role> readers;
+    for (const Role other : OtherRoles(role)) {
+      const std::vector<Role> heard = plan->HeardRoles(other);
+      if (std::find(heard.begin(), heard.end(), role) != heard.end()) readers.push_back(other);
+    }
+    return readers;
   }
 
   std::function<void()> Notifier() {
@@ -292,8 +309,8 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
 
   /// The first endpoint that has not matched every peer it needs, or "" when all have.
   std::string Unmatched() const {
-    // Both other participants and the orchestrator read this role's waveforms.
-    const int expected = static_cast<int>(OtherRoles(role).size()) + 1;
+    // The participants that hear this role, and the orchestrator, read its waveforms.
+    const int expected = static_cast<int>(Readers().size()) + 1;
     const int state_readers = leg_writer ? leg_writer->matched() : crank_writer->matched();
     if (state_readers < expected) {
       return fmt::format("writer of {} has {} of {} readers", StateTopic(role), state_readers,
@@ -329,7 +346,7 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
   /// run's own peer, or "". State is VOLATILE: published before the peer's reader matched, it
   /// would be lost to it.
   std::string UnmatchedPeers() const {
-    for (const Role reader : OtherRoles(role)) {
+    for (const Role reader : Readers()) {
       const ParticipantId& peer = (*roster)[static_cast<std::size_t>(reader)];
       const bool matched =
           leg_writer ? leg_writer->MatchedWith(peer) : crank_writer->MatchedWith(peer);
@@ -338,7 +355,7 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
                            RoleName(reader));
       }
     }
-    for (const Role input : OtherRoles(role)) {
+    for (const Role input : plan->HeardRoles(role)) {
       const ParticipantId& peer = (*roster)[static_cast<std::size_t>(input)];
       const bool matched = input == Role::kCrank ? crank_reader->MatchedWith(peer)
                                                  : leg_readers.at(input)->MatchedWith(peer);
@@ -480,6 +497,7 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
   /// The participant of the orchestrator that accepted this process (from its acknowledgement).
   std::optional<ParticipantId> orchestrator;
   std::vector<std::pair<Waveform, WriterId>> unverified_samples;
+  std::optional<CouplingPlan> plan;  ///< from the run's scenario (main thread, before stepping)
   // Main thread only.
   std::int64_t last_published_step = -1;
   std::int64_t seen_grant = -2;  ///< the grant AwaitChange last returned
@@ -532,6 +550,7 @@ ParticipantRunSummary DdsParticipantNode::Run(const ParticipantFactory& factory)
                                       impl.run_id, config.step_count, scenario.StepCount()));
     }
     std::unique_ptr<Participant> participant = factory(scenario);
+    impl.CreateStateReaders(scenario);
     impl.AwaitStart();
     RunParticipant(*participant, impl, scenario);
 

@@ -57,8 +57,8 @@ Stepper DdsStepper(DdsOrchestrator& orchestrator, std::vector<JoinedParticipant>
 Stepper LocalDdsStepper(const Scenario& scenario, const DdsOptions& options,
                         std::int64_t grant_lead) {
   return [scenario, options, grant_lead](const RowSink& sink, const ProgressCallback& progress,
-                                           nlohmann::ordered_json& participants_json,
-                                           nlohmann::ordered_json& extra) {
+                                         nlohmann::ordered_json& participants_json,
+                                         nlohmann::ordered_json& extra) {
     DdsOptions point_options = options;
     point_options.run_id = MakeRunId();
     extra["run_id"] = point_options.run_id;

@@ -81,13 +81,15 @@ case $case_name in
       grep -Eq "^  $role +[^ ]+ +([0-9]+|-)  $run_id\$" "$work/topics.out" ||
         fail "no participant line 'role host pid run id' for $role"
     done
-    # Writers and readers as README.md, "Over DDS" has them (the probe echo has left by now).
+    # Writers and readers as docs/protocol.md has them (the probe echo has left by now). The paper
+    # scenario's links to the crank have zero gain: only the right leg (tau link) and the
+    # orchestrator read the left leg; only the orchestrator reads the right leg and the crank.
     for expected in \
       "kneecosim/config +kneecosim::RunConfigMsg +1 +3 .*w:TRANSIENT_LOCAL" \
       "kneecosim/grant +kneecosim::StepGrantMsg +1 +3 " \
-      "kneecosim/left_leg/state +kneecosim::LegWaveformMsg +1 +3 +r:RELIABLE w:RELIABLE +r:VOLATILE w:VOLATILE" \
-      "kneecosim/right_leg/state +kneecosim::LegWaveformMsg +1 +3 " \
-      "kneecosim/crank/state +kneecosim::CrankWaveformMsg +1 +3 " \
+      "kneecosim/left_leg/state +kneecosim::LegWaveformMsg +1 +2 +r:RELIABLE w:RELIABLE +r:VOLATILE w:VOLATILE" \
+      "kneecosim/right_leg/state +kneecosim::LegWaveformMsg +1 +1 " \
+      "kneecosim/crank/state +kneecosim::CrankWaveformMsg +1 +1 " \
       "kneecosim/abort +kneecosim::AbortMsg +4 +4 "; do
       grep -Eq "^  $expected" "$work/topics.out" || fail "topics lacks a line like '$expected'"
     done

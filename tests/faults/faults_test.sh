@@ -72,9 +72,11 @@ child_pid() {
 }
 
 # Starts `kneecosim run` of the paper scenario (long) in the background: $launcher, $log.
+# Paced at 5 simulated seconds per second (5,000 steps/s, the speed per-step Jacobi had over
+# DDS): unpaced, waveform iteration would run the 600 s in a few seconds.
 start_run() {
   log=$work/run.log
-  "$bin/kneecosim" run "$scenarios/paper.toml" --set cosim.t_end=600 --no-plots \
+  "$bin/kneecosim" run "$scenarios/paper.toml" --set cosim.t_end=600 --pace 5 --no-plots \
     --out "$work/run" --domain "$domain" "$@" >"$log" 2>&1 &
   launcher=$!
   pids+=("$launcher")
@@ -236,7 +238,7 @@ case $case_name in
     status=$?
     [[ $status -eq 1 ]] || fail "orchestrator exited with $status, expected 1"
     grep -F -q "$expected" "$work/orchestrator.log" || fail "no '$expected' in the message"
-    grep -q "the orchestrator of run .* protocol 1 (build [^)]*)" "$work/orchestrator.log" ||
+    grep -Eq "the orchestrator of run .* protocol [0-9]+ \(build [^)]*\)" "$work/orchestrator.log" ||
       fail "the orchestrator's own version is not in the message"
     wait_for "$left" 10
     status=$?
@@ -248,7 +250,7 @@ case $case_name in
   numerical)
     kind=$1
     case $kind in
-      cvode) extra=(--set model.c=1e300) env_hook=() patterns=(left_leg "step 0") ;;
+      cvode) extra=(--set model.c=1e300) env_hook=() patterns=(left_leg "iteration 1 of window 0") ;;
       nan) extra=() env_hook=(KNEECOSIM_FAULT_INJECT=crank:500:nan) patterns=("crank: state\\[0\\] = nan at step 501 (t = 0.501 s)") ;;
       inf) extra=() env_hook=(KNEECOSIM_FAULT_INJECT=right_leg:1200:inf) patterns=("right_leg: state\\[0\\] = inf at step 1201 (t = 1.201 s)") ;;
     esac

@@ -32,3 +32,13 @@ kneecosim_multiprocess_test(orchestrator_lost 110 60 orchestrator_lost)
 kneecosim_multiprocess_test(duplicate_role 111 60 duplicate_role)
 kneecosim_multiprocess_test(join_timeout 112 30 join_timeout)
 kneecosim_multiprocess_test(bad_input 113 30 bad_input)
+# Waveform iteration (the default) and Jacobi, byte-identical to inproc: the full pedaling run,
+# Jacobi (W = 1), a window longer than tau / h (the tau link iterated), the planar leg map.
+kneecosim_multiprocess_test(pedaling_full_udp 114 90 compare pedaling udp)
+kneecosim_multiprocess_test(pedaling_jacobi_udp 115 90 compare pedaling udp
+  --set cosim.scheme=jacobi ${SHORT})
+kneecosim_multiprocess_test(pedaling_window_250_shm 116 60 compare pedaling shm
+  --set cosim.window=250 ${SHORT})
+kneecosim_multiprocess_test(pedaling_planar_default 117 60 compare pedaling default
+  --set crank.kinematics=planar ${SHORT})
+kneecosim_multiprocess_test(non_convergence 118 60 non_convergence)

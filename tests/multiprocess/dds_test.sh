@@ -14,6 +14,7 @@
 #                                              orchestrator exits 1 naming both
 #   join_timeout                               no participant: exit 1 naming the missing roles
 #   bad_input                                  a bad --set: exit 2, nothing spawned or written
+#   non_convergence                            a window that cannot converge: exit 1 naming it
 # Every child is killed by the EXIT trap; every wait is bounded.
 set -uo pipefail
 # shellcheck source=../lib/test_lib.sh
@@ -157,6 +158,23 @@ case $case_name in
     [[ ! -e $work/dds ]] || fail "the output folder was created"
     [[ $(wc -l <"$work/kneecosim.log") -eq 1 ]] || fail "expected a one-line error"
     echo "ok: $(cat "$work/kneecosim.log")"
+    ;;
+
+  non_convergence)
+    # A window that cannot converge: every process ends, exit 1, the reason names the window,
+    # its time span, the iterations and each role's residual; the rows before it are kept.
+    "$bin/kneecosim" run "$scenarios/pedaling.toml" --domain "$domain" --no-plots \
+      --out "$work/dds" --set cosim.max_iterations=2 --set cosim.tolerance=1e-14 \
+      >"$work/kneecosim.log" 2>&1
+    status=$?
+    cat "$work/kneecosim.log"
+    [[ $status -eq 1 ]] || fail "exit status $status, expected 1"
+    grep -q "window 0 (t = 0 to 0.1 s, steps 0 to 100) did not converge in 2 iterations" \
+      "$work/kneecosim.log" || fail "the reason does not name the window and its span"
+    grep -Eq "residuals at iteration 2: left_leg [0-9.e-]+, right_leg [0-9.e-]+, crank [0-9.e-]+" \
+      "$work/kneecosim.log" || fail "the reason does not give each role's residual"
+    grep -q '"status": "aborted"' "$work/dds/run.json" || fail "run.json does not say aborted"
+    ls "$work/dds"/trajectory.csv* >/dev/null 2>&1 || fail "no partial trajectory kept"
     ;;
 
   *)

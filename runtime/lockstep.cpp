@@ -40,10 +40,15 @@ SteppingStats RunInProcessCosim(const Scenario& scenario,
   const std::int64_t last_step = step_count - 1;
   const auto start = std::chrono::steady_clock::now();
   std::int64_t reported = -1;
+  // As over DDS, participants may run at most `lead` steps ahead of the last complete row: an
+  // uncoupled participant would otherwise integrate the whole run before the first row is
+  // written (memory, progress and signals all wait for rows).
+  const std::int64_t lead = std::max<std::int64_t>(256, 3 * scenario.WindowSteps());
   while (true) {
     const double elapsed =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    const std::int64_t granted = std::min(PacedGrant(scenario, pace, elapsed) - 1, last_step);
+    const std::int64_t paced = std::min(PacedGrant(scenario, pace, elapsed) - 1, last_step);
+    const std::int64_t granted = std::min(paced, recorder.next_row() - 1 + lead);
     bool progressed = false;
     for (Node& node : nodes) {
       for (const Waveform& waveform : node.driver->Advance(granted)) {
@@ -67,7 +72,7 @@ SteppingStats RunInProcessCosim(const Scenario& scenario,
         std::all_of(nodes.begin(), nodes.end(), [](const Node& n) { return n.driver->done(); });
     if (all_done && recorder.done()) break;
     if (!progressed) {
-      if (granted < last_step) {
+      if (paced < last_step && granted == paced) {
         // Paced: wait for the next step's wall time.
         const double next_s = static_cast<double>(granted + 2) * scenario.cosim.step_s / pace;
         std::this_thread::sleep_until(

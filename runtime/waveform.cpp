@@ -228,7 +228,16 @@ void WaveformStore::ThrowIfFailed(std::int64_t window) const {
 void WaveformStore::Converge(const Waveform& waveform) {
   for (const Sample& point : waveform.points) {
     if (StepOf(point) < discarded_steps_) continue;
-    converged_.emplace(std::pair{RoleOf(point), StepOf(point)}, point);
+    RoleSamples& samples = converged_[static_cast<std::size_t>(RoleOf(point))];
+    const std::int64_t step = StepOf(point);
+    if (samples.items.empty()) samples.base = step;
+    while (step < samples.base) {  // rare: a late sample from before the first one kept
+      samples.items.emplace_front();
+      --samples.base;
+    }
+    const auto index = static_cast<std::size_t>(step - samples.base);
+    if (index >= samples.items.size()) samples.items.resize(index + 1);
+    if (!samples.items[index]) samples.items[index] = point;
   }
 }
 
@@ -251,8 +260,11 @@ void WaveformStore::Settle() {
 }
 
 const Sample* WaveformStore::Converged(Role role, std::int64_t step) const {
-  const auto it = converged_.find({role, step});
-  return it == converged_.end() ? nullptr : &it->second;
+  const RoleSamples& samples = converged_[static_cast<std::size_t>(role)];
+  if (samples.items.empty() || step < samples.base) return nullptr;
+  const auto index = static_cast<std::size_t>(step - samples.base);
+  if (index >= samples.items.size() || !samples.items[index]) return nullptr;
+  return &*samples.items[index];
 }
 
 int WaveformStore::ConvergedIteration(std::int64_t window) const {
@@ -266,8 +278,11 @@ double WaveformStore::AcceptedResidual(std::int64_t window) const {
 }
 
 void WaveformStore::DiscardBefore(std::int64_t step, std::int64_t window) {
-  for (auto it = converged_.begin(); it != converged_.end();) {
-    it = it->first.second < step ? converged_.erase(it) : std::next(it);
+  for (RoleSamples& samples : converged_) {
+    while (!samples.items.empty() && samples.base < step) {
+      samples.items.pop_front();
+      ++samples.base;
+    }
   }
   for (auto it = waveforms_.begin(); it != waveforms_.end();) {
     it = std::get<1>(it->first) < window ? waveforms_.erase(it) : std::next(it);

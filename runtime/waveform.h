@@ -20,6 +20,7 @@
 
 #include <array>
 #include <cstdint>
+#include <deque>
 #include <limits>
 #include <map>
 #include <optional>
@@ -155,7 +156,13 @@ class WaveformStore {
   const Scenario& scenario_;
   const CouplingPlan& plan_;
   std::map<WaveformKey, Waveform> waveforms_;
-  std::map<std::pair<Role, std::int64_t>, Sample> converged_;
+  /// Converged samples of one role, indexed by step - base (steps arrive mostly in order: a
+  /// deque, not a map; references stay valid while samples are added at the back).
+  struct RoleSamples {
+    std::int64_t base = std::numeric_limits<std::int64_t>::min();
+    std::deque<std::optional<Sample>> items;
+  };
+  std::array<RoleSamples, 3> converged_;
   std::map<std::int64_t, std::pair<int, double>> decided_;  ///< window -> iteration, residual
   std::int64_t settled_windows_ = 0;
   std::int64_t discarded_windows_ = -1;  ///< waveforms of windows before it are not kept

@@ -1,4 +1,4 @@
-add_library(kneecosim_orchestrator_core participants.cpp output.cpp progress.cpp run_recorder.cpp sweep.cpp)
+add_library(kneecosim_orchestrator_core participants.cpp output.cpp progress.cpp run_recorder.cpp stop_signals.cpp sweep.cpp)
 target_link_libraries(kneecosim_orchestrator_core
   PUBLIC kneecosim_config kneecosim_left_leg kneecosim_right_leg kneecosim_crank
          nlohmann_json::nlohmann_json

@@ -62,15 +62,22 @@ Stepper LocalDdsStepper(const Scenario& scenario, const DdsOptions& options,
     DdsOptions point_options = options;
     point_options.run_id = MakeRunId();
     extra["run_id"] = point_options.run_id;
-    ChildProcesses children;
+    // The stop signals stay with the handlers of orchestrator/stop_signals.h: the progress
+    // callback sees them while this process steps the run as its orchestrator.
+    ChildProcesses children(false);
     for (const Role role : kAllRoles) {
       children.Spawn(ParticipantExecutable(role), ParticipantArguments(role, point_options));
     }
     SteppingStats stats;
-    {
+    try {
       DdsOrchestrator orchestrator(point_options, scenario, grant_window);
       stats = DdsStepper(orchestrator, orchestrator.Join(), point_options, grant_window)(
           sink, progress, participants_json, extra);
+    } catch (...) {
+      // The participants were told (abort); let them end on their own before the rest are
+      // killed, so that none is left behind.
+      children.WaitAll(std::nullopt, std::chrono::milliseconds(2000));
+      throw;
     }
     if (const int status = children.WaitAll(std::nullopt, std::chrono::milliseconds(5000));
         status != 0) {

@@ -16,6 +16,7 @@
 #include "dds/shm_cleanup.h"
 #include "model/errors.h"
 #include "orchestrator/output.h"
+#include "orchestrator/stop_signals.h"
 
 extern char** environ;
 
@@ -129,10 +130,13 @@ std::vector<std::string> ParticipantArguments(Role role, const DdsOptions& optio
   return arguments;
 }
 
-ChildProcesses::ChildProcesses() {
+ChildProcesses::ChildProcesses(bool wait_for_stop_signals) {
   sigemptyset(&blocked_);
-  sigaddset(&blocked_, SIGINT);
-  sigaddset(&blocked_, SIGTERM);
+  if (wait_for_stop_signals) {
+    sigaddset(&blocked_, SIGINT);
+    sigaddset(&blocked_, SIGTERM);
+    sigaddset(&blocked_, SIGHUP);
+  }
   sigaddset(&blocked_, SIGCHLD);
   pthread_sigmask(SIG_BLOCK, &blocked_, &previous_);
 }
@@ -172,6 +176,7 @@ pid_t ChildProcesses::Spawn(const std::string& name, const std::vector<std::stri
   sigemptyset(&defaults);
   sigaddset(&defaults, SIGINT);
   sigaddset(&defaults, SIGTERM);
+  sigaddset(&defaults, SIGHUP);
   sigaddset(&defaults, SIGCHLD);
   posix_spawnattr_setsigmask(&attributes, &empty);
   posix_spawnattr_setsigdefault(&attributes, &defaults);
@@ -227,8 +232,14 @@ int ChildProcesses::WaitAll(std::optional<pid_t> primary, std::chrono::milliseco
   while (running()) {
     const timespec slice{0, static_cast<long>(kWaitSlice.count()) * 1'000'000};
     siginfo_t info;
-    const int signal = sigtimedwait(&blocked_, &info, &slice);
-    if (signal == SIGINT || signal == SIGTERM) {
+    int signal = sigtimedwait(&blocked_, &info, &slice);
+    // A stop signal that went to the flag of orchestrator/stop_signals.h instead (another thread
+    // took it, or this object does not wait for them) is forwarded once.
+    if (signal != SIGINT && signal != SIGTERM && signal != SIGHUP && !interrupted_ &&
+        StopSignalReceived() != 0) {
+      signal = StopSignalReceived();
+    }
+    if (signal == SIGINT || signal == SIGTERM || signal == SIGHUP) {
       interrupted_ = true;
       SignalAll(signal);
       if (!term_at) term_at = Clock::now() + grace;

@@ -1,7 +1,7 @@
 #pragma once
 /// @file
 /// `kneecosim run --transport dds`: the four processes (orchestrator, left leg, right leg,
-/// crank) started on localhost from the executables next to this one, SIGINT and SIGTERM
+/// crank) started on localhost from the executables next to this one, SIGINT, SIGTERM and SIGHUP
 /// forwarded to them, every child reaped (stragglers killed after a grace period).
 
 #include <sys/types.h>
@@ -34,9 +34,11 @@ std::vector<std::string> MultihostArguments(const DdsOptions& options);
 /// Child processes of this process, spawned and reaped together.
 class ChildProcesses {
  public:
-  /// Blocks SIGINT, SIGTERM and SIGCHLD in this thread (they are waited for in Wait), restoring
-  /// the mask on destruction; children start with the default mask and dispositions.
-  ChildProcesses();
+  /// Blocks SIGCHLD, and with `wait_for_stop_signals` SIGINT, SIGTERM and SIGHUP, in this thread
+  /// (they are waited for in WaitAll), restoring the mask on destruction; children start with the
+  /// default mask and dispositions. Without it the stop signals go to the handlers of
+  /// orchestrator/stop_signals.h (an in-process orchestrator that must see them while stepping).
+  explicit ChildProcesses(bool wait_for_stop_signals = true);
   /// Kills (SIGKILL) and reaps any child still running.
   ~ChildProcesses();
   ChildProcesses(const ChildProcesses&) = delete;
@@ -45,13 +47,14 @@ class ChildProcesses {
   /// Starts `arguments[0]` (a path) with `arguments`; `name` is for messages. Throws Error.
   pid_t Spawn(const std::string& name, const std::vector<std::string>& arguments);
 
-  /// Waits until every child has exited. A SIGINT or SIGTERM received meanwhile is forwarded to
-  /// every child. Once `primary` (if set) has exited, the others get `grace` to follow, then
-  /// SIGTERM, then SIGKILL after 2 s more. Returns the exit status of `primary` (or of the first
-  /// child that failed when no primary): 0 ok, its exit code, 1 if killed by a signal.
+  /// Waits until every child has exited. A SIGINT, SIGTERM or SIGHUP received meanwhile (or
+  /// recorded by orchestrator/stop_signals.h) is forwarded to every child. Once `primary` (if set)
+  /// has exited, the others get `grace` to follow, then SIGTERM, then SIGKILL after 2 s more.
+  /// Returns the exit status of `primary` (or of the first child that failed when no primary): 0
+  /// ok, its exit code, 1 if killed by a signal.
   int WaitAll(std::optional<pid_t> primary, std::chrono::milliseconds grace);
 
-  /// True if SIGINT or SIGTERM was received during WaitAll.
+  /// True if SIGINT, SIGTERM or SIGHUP was received during WaitAll.
   bool interrupted() const { return interrupted_; }
 
   /// How `pid` ended ("exit status 1", "killed by Killed"), or "" if it is running or unknown.

@@ -25,6 +25,9 @@ kneecosim_faults_test(crash_orchestrator_early 127 40 crash orchestrator early)
 kneecosim_faults_test(crash_orchestrator_late 128 60 crash orchestrator late)
 kneecosim_faults_test(sigint 129 40 signal INT)
 kneecosim_faults_test(sigterm 130 40 signal TERM)
+# Issue 12: SIGHUP to the launcher alone, and to its process group (a closed terminal).
+kneecosim_faults_test(sighup 210 40 signal HUP)
+kneecosim_faults_test(sighup_group 213 40 signal HUP group)
 # 2. Joining: missing roles, a duplicate role, another build id or protocol version.
 kneecosim_faults_test(join_missing 131 30 join_missing)
 kneecosim_faults_test(duplicate_role 132 30 duplicate)

@@ -8,7 +8,8 @@
 #                         `kneecosim run` at WHEN (early: right after the join; late: once 3000
 #                         rows are on disk): detection < 3 s naming role, host/pid and last row,
 #                         run.json aborted, partial trajectory kept, no process left after 5 s
-#   signal SIG            SIGINT or SIGTERM to `kneecosim run` mid-run: clean abort, same checks
+#   signal SIG [group]    SIGINT, SIGTERM or SIGHUP to `kneecosim run` mid-run (group: to its
+#                         whole process group, as a closed terminal does): clean abort, same checks
 #   join_missing          orchestrator + left leg only, --join-timeout 2: exit 1 naming the rest
 #   duplicate             two cranks: exit 1 naming both (host and pid), nothing recorded
 #   identity build|protocol  a left leg of another build id / protocol version is refused with
@@ -71,12 +72,15 @@ child_pid() {
   done
 }
 
-# Starts `kneecosim run` of the paper scenario (long) in the background: $launcher, $log.
+# Starts `kneecosim run` of the paper scenario (long) in the background: $launcher, $log. With
+# own_group=1, in a process group of its own (as a terminal's job: pgid = $launcher).
 start_run() {
   log=$work/run.log
+  [[ ${own_group:-0} == 1 ]] && set -m
   "$bin/kneecosim" run "$scenarios/paper.toml" --set cosim.t_end=600 --no-plots \
     --out "$work/run" --domain "$domain" "$@" >"$log" 2>&1 &
   launcher=$!
+  set +m
   pids+=("$launcher")
   children=()
   for name in kneecosim-orchestrator kneecosim-left-leg kneecosim-right-leg kneecosim-crank; do
@@ -147,9 +151,12 @@ case $case_name in
 
   signal)
     signal=$1
+    # `group`: to the whole process group (a closed terminal sends SIGHUP to every process).
+    target=launcher
+    [[ ${2:-} == group ]] && { target=group; own_group=1; }
     start_run
     wait_for_rows "$work/run/trajectory.csv.partial" 1000 60
-    kill -"$signal" "$launcher"
+    if [[ $target == group ]]; then kill -"$signal" -- -"$launcher"; else kill -"$signal" "$launcher"; fi
     sent_at=$(now)
     await_failed_run "$sent_at"
     less_than "$exited" 3 || fail "took $exited s to stop"

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <functional>
 #include <map>
@@ -192,6 +193,25 @@ Value FromToml(const toml::node& node, const KeySpec& key, const std::string& so
   Fail(source, key.FullName(), ShowNode(node), "wrong type; expected " + key.valid);
 }
 
+/// Checks that involve several keys.
+void ValidateTogether(const Scenario& s, const std::string& source) {
+  const double ratio = s.drive.tau_s / s.cosim.step_s;
+  if (std::fabs(ratio - std::round(ratio)) > 1e-9 * std::max(1.0, ratio) || std::round(ratio) < 1) {
+    Fail(source, "model.tau / cosim.step",
+         fmt::format("{} / {} = {}", s.drive.tau_s, s.cosim.step_s, ratio),
+         "must be a whole number >= 1 (choose step = tau / n)");
+  }
+  const double steps = s.cosim.t_end_s / s.cosim.step_s;
+  if (std::fabs(steps - std::round(steps)) > 1e-9 * std::max(1.0, steps)) {
+    Fail(source, "cosim.t_end / cosim.step",
+         fmt::format("{} / {} = {}", s.cosim.t_end_s, s.cosim.step_s, steps),
+         "must be a whole number of steps");
+  }
+  if (steps > 1e9) {
+    Fail(source, "cosim.t_end / cosim.step", fmt::format("{}", steps), "at most 1e9 steps");
+  }
+}
+
 void ApplySweep(Scenario& scenario, const toml::table& sweep, const std::string& source) {
   for (auto&& [name, node] : sweep) {
     if (std::find(kSweepKeys.begin(), kSweepKeys.end(), std::string(name.str())) ==
@@ -214,31 +234,72 @@ void ApplySweep(Scenario& scenario, const toml::table& sweep, const std::string&
   if (values == nullptr || values->empty()) {
     Fail(source, "sweep.values", "(missing)", "expected a non-empty array of numbers");
   }
+  // Every point is validated here, before the first one runs.
   for (const toml::node& node : *values) {
     const Value v = FromToml(node, *spec, source + " [sweep]");
+    const std::string point = fmt::format("{} [sweep] point {} = {}", source, *key, ShowValue(v));
     Scenario probe = scenario;
-    Apply(probe, *spec, v, source + " [sweep] values");
+    Apply(probe, *spec, v, point);
+    ValidateTogether(probe, point);
+    if (std::find(result.values.begin(), result.values.end(), Num(v)) != result.values.end()) {
+      Fail(source, "sweep.values", ShowNode(*values),
+           fmt::format("{} appears twice; expected distinct values (one folder each)",
+                       ShowValue(v)));
+    }
     result.values.push_back(Num(v));
   }
   result.figure = sweep["figure"].value_or<std::string>("");
+  if (!result.figure.empty() && result.figure != "fig6" && result.figure != "fig7" &&
+      result.figure != "fig8") {
+    Fail(source, "sweep.figure", Quote(result.figure), "expected \"fig6\", \"fig7\" or \"fig8\"");
+  }
   scenario.sweep = result;
 }
 
-void ApplyOverride(Scenario& scenario, const std::string& assignment, const std::string& source) {
+/// Trims blanks around a --set part ("model.x = 4" is "model.x=4").
+std::string Trim(const std::string& text) {
+  const auto first = text.find_first_not_of(" \t");
+  if (first == std::string::npos) return "";
+  return text.substr(first, text.find_last_not_of(" \t") - first + 1);
+}
+
+/// `--set sweep.KEY=VALUE`: merged into the [sweep] table (applied once every other key is set).
+void OverrideSweep(toml::table& sweep, const std::string& name, const std::string& text,
+                   const std::string& where) {
+  if (std::find(kSweepKeys.begin(), kSweepKeys.end(), name) == kSweepKeys.end()) {
+    Fail(where, "sweep." + name, text, "unknown key; valid keys of [sweep]: key, values, figure");
+  }
+  try {
+    toml::table parsed = toml::parse("v = " + text);
+    sweep.insert_or_assign(name, std::move(*parsed.get("v")));
+  } catch (const toml::parse_error&) {
+    if (name == "values") {
+      Fail(where, "sweep.values", text, "expected an array of numbers such as [1, 2, 4]");
+    }
+    sweep.insert_or_assign(name, text);  // a bare word: sweep.key=model.J
+  }
+}
+
+void ApplyOverride(Scenario& scenario, toml::table& sweep, const std::string& assignment,
+                   const std::string& source) {
   const std::string where = source + " (--set " + assignment + ")";
   const auto eq = assignment.find('=');
   const auto dot = assignment.find('.');
   if (eq == std::string::npos || dot == std::string::npos || dot > eq) {
     Fail(where, assignment, "", "expected table.key=value, e.g. model.x=4");
   }
-  const std::string table = assignment.substr(0, dot);
-  const std::string name = assignment.substr(dot + 1, eq - dot - 1);
-  const std::string text = assignment.substr(eq + 1);
+  const std::string table = Trim(assignment.substr(0, dot));
+  const std::string name = Trim(assignment.substr(dot + 1, eq - dot - 1));
+  const std::string text = Trim(assignment.substr(eq + 1));
+  if (table == "sweep") {
+    OverrideSweep(sweep, name, text, where);
+    return;
+  }
   const KeySpec* spec = FindKey(table, name);
   if (spec == nullptr) {
     const std::string valid = KeysOfTable(table);
     Fail(where, table + "." + name, text,
-         valid.empty() ? "unknown table; valid tables: scenario, model, crank, initial, cosim"
+         valid.empty() ? "unknown table; valid tables: " + TableNames()
                        : "unknown key; valid keys of [" + table + "]: " + valid);
   }
   Value value = text;
@@ -251,38 +312,26 @@ void ApplyOverride(Scenario& scenario, const std::string& assignment, const std:
     else if (auto s = parsed["v"].value_exact<std::string>())
       value = *s;
   } catch (const toml::parse_error&) {
-    // Not a TOML value: a bare string such as planar.
+    // Not a TOML value: a bare string such as planar, or a number TOML cannot hold.
+    char* end = nullptr;
+    const double number = std::strtod(text.c_str(), &end);
+    if (!text.empty() && end == text.c_str() + text.size() && std::isinf(number)) {
+      Fail(where, spec->FullName(), text,
+           "beyond the range of a double (magnitude up to 1.8e308); expected " + spec->valid);
+    }
   }
   Apply(scenario, *spec, value, where);
-}
-
-/// Checks that involve several keys.
-void ValidateTogether(const Scenario& s, const std::string& source) {
-  const double ratio = s.drive.tau_s / s.cosim.step_s;
-  if (std::fabs(ratio - std::round(ratio)) > 1e-9 * std::max(1.0, ratio) || std::round(ratio) < 1) {
-    Fail(source, "model.tau / cosim.step",
-         fmt::format("{} / {} = {}", s.drive.tau_s, s.cosim.step_s, ratio),
-         "must be a whole number >= 1 (choose step = tau / n)");
-  }
-  const double steps = s.cosim.t_end_s / s.cosim.step_s;
-  if (std::fabs(steps - std::round(steps)) > 1e-9 * std::max(1.0, steps)) {
-    Fail(source, "cosim.t_end / cosim.step",
-         fmt::format("{} / {} = {}", s.cosim.t_end_s, s.cosim.step_s, steps),
-         "must be a whole number of steps");
-  }
-  if (steps > 1e9) {
-    Fail(source, "cosim.t_end / cosim.step", fmt::format("{}", steps), "at most 1e9 steps");
-  }
 }
 
 Scenario FromTable(const toml::table& root, const std::string& source,
                    const std::vector<std::string>& overrides) {
   Scenario scenario;
+  toml::table sweep;  // the file's [sweep] with the --set sweep.* overrides, applied last
   for (auto&& [table_name, table_node] : root) {
     const std::string table(table_name.str());
     const toml::table* table_value = table_node.as_table();
     if (table == "sweep" && table_value != nullptr) {
-      ApplySweep(scenario, *table_value, source);
+      sweep = *table_value;
       continue;
     }
     if (table_value == nullptr || KeysOfTable(table).empty()) {
@@ -298,15 +347,26 @@ Scenario FromTable(const toml::table& root, const std::string& source,
       Apply(scenario, *spec, FromToml(node, *spec, source), source);
     }
   }
-  for (const std::string& assignment : overrides) ApplyOverride(scenario, assignment, source);
+  std::string sweep_overrides;
+  for (const std::string& assignment : overrides) {
+    ApplyOverride(scenario, sweep, assignment, source);
+    if (Trim(assignment).rfind("sweep", 0) == 0) sweep_overrides += " --set " + assignment;
+  }
   // c_right defaults to c / 2 (the paper's c/2) unless given in the file or by --set.
   const bool right_gain_given =
       root["model"]["c_right"] ||
-      std::any_of(overrides.begin(), overrides.end(),
-                  [](const std::string& o) { return o.rfind("model.c_right=", 0) == 0; });
+      std::any_of(overrides.begin(), overrides.end(), [](const std::string& o) {
+        std::string key = o.substr(0, o.find('='));
+        std::erase_if(key, [](char c) { return c == ' ' || c == '\t'; });
+        return key == "model.c_right";
+      });
   if (!right_gain_given) scenario.right_drive_gain = scenario.left_drive_gain / 2.0;
   if (scenario.name.empty()) scenario.name = std::filesystem::path(source).stem().string();
   ValidateTogether(scenario, source);
+  if (!sweep.empty()) {
+    ApplySweep(scenario, sweep,
+               sweep_overrides.empty() ? source : source + " (" + sweep_overrides.substr(1) + ")");
+  }
   return scenario;
 }
 
@@ -418,6 +478,23 @@ std::string Sha256OfFile(const std::filesystem::path& file) {
   std::ostringstream bytes;
   bytes << in.rdbuf();
   return Sha256(bytes.str());
+}
+
+bool ScenarioFileSetsNoKey(const std::filesystem::path& file) {
+  try {
+    const toml::table root = toml::parse_file(file.string());
+    bool any = false;
+    root.for_each([&any](auto&& node) {
+      if constexpr (toml::is_table<decltype(node)>) {
+        if (!node.empty()) any = true;
+      } else {
+        any = true;
+      }
+    });
+    return !any;
+  } catch (const toml::parse_error&) {
+    return false;
+  }
 }
 
 std::string ValidKeysList() {

@@ -46,6 +46,9 @@ std::string ScenarioHash(const Scenario& scenario);
 /// SHA-256 (hex) of a file's bytes.
 std::string Sha256OfFile(const std::filesystem::path& file);
 
+/// True if `file` is valid TOML that sets no key at all (every default applies).
+bool ScenarioFileSetsNoKey(const std::filesystem::path& file);
+
 /// "model.x, model.J, ...": every valid key, for help texts.
 std::string ValidKeysList();
 

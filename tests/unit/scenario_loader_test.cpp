@@ -121,5 +121,36 @@ TEST(ScenarioLoader, SweepPointSetsTheKey) {
   EXPECT_FALSE(point.sweep.has_value());
 }
 
+// Issue 12: --set is trimmed, a number beyond a double is not a string, --set reaches [sweep],
+// and every sweep point is validated when the file is read.
+TEST(ScenarioLoader, OverridesAreTrimmedAndNumbersStayNumbers) {
+  const Scenario s = ParseScenario(kMinimal, "paper.toml", {" model.x = 4 ", "model . c_right=2"});
+  EXPECT_EQ(s.drive.muscle_length_change_cm, 4.0);
+  EXPECT_EQ(s.right_drive_gain, 2.0);  // given, so not c / 2
+  ExpectMentions(ErrorOf(kMinimal, {"model.J=1e400"}),
+                 {"model.J = 1e400", "beyond the range of a double", "> 0"});
+}
+
+TEST(ScenarioLoader, SetReachesTheSweep) {
+  const std::string sweep = "[sweep]\nkey = \"model.a\"\nvalues = [1, 10]\n";
+  const Scenario s = ParseScenario(sweep, "fig8.toml", {"sweep.values=[1,3]"});
+  ASSERT_TRUE(s.sweep.has_value());
+  EXPECT_EQ(s.sweep->values, (std::vector<double>{1, 3}));
+  const Scenario made =
+      ParseScenario(kMinimal, "p.toml", {"sweep.key=model.J", "sweep.values=[2]"});
+  ASSERT_TRUE(made.sweep.has_value());
+  EXPECT_EQ(made.sweep->key, "model.J");
+  ExpectMentions(ErrorOf(sweep, {"sweep.values=[1, -1]"}), {"--set sweep.values=[1, -1]", "-1"});
+  ExpectMentions(ErrorOf(sweep, {"sweep.colour=red"}), {"sweep.colour", "key, values, figure"});
+}
+
+TEST(ScenarioLoader, EverySweepPointIsValidatedUpFront) {
+  ExpectMentions(ErrorOf("[sweep]\nkey = \"cosim.step\"\nvalues = [0.001, 0.0005, 0.003]\n"),
+                 {"point cosim.step = 0.003", "model.tau / cosim.step", "whole number"});
+  ExpectMentions(ErrorOf("[sweep]\nkey = \"model.J\"\nvalues = [1, 2, 1]\n"), {"appears twice"});
+  ExpectMentions(ErrorOf("[sweep]\nkey = \"model.J\"\nvalues = [1]\nfigure = \"../x\"\n"),
+                 {"sweep.figure", "fig6"});
+}
+
 }  // namespace
 }  // namespace kneecosim

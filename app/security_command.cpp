@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "dds/dds_cli.h"
 #include "security/security.h"
 
 namespace kneecosim {
@@ -51,7 +52,7 @@ void AddSecurityCommand(CLI::App& app, std::function<int()>& action) {
   init->add_option("--validity-days", options->validity_days,
                    fmt::format("Validity of the certificates and permissions in days (default {})",
                                security::kDefaultValidityDays))
-      ->check(CLI::Range(1, 36500));
+      ->check(WholeNumberIn(1, 36500));
   init->callback([options, &action] { action = [options] { return RunInit(*options); }; });
 }
 

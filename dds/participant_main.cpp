@@ -117,10 +117,12 @@ int ParticipantMain(Role role, int argc, char** argv, const ParticipantFactory& 
       "{}: the {} of a kneecosim co-simulation over DDS. Announces itself, receives the run "
       "configuration from kneecosim-orchestrator, steps when granted, exits 0 when the run ends.",
       program_dashed, RoleName(role))};
+  app.set_version_flag("--version", program_dashed + " " + BuildId(),
+                       "Print the build id (what the orchestrator checks) and exit");
   DdsOptions options;
   options.join_timeout_s = 30.0;
   std::string transport = kDefaultDdsTransport;
-  app.add_option("--domain", options.domain_id, "DDS domain id")->check(CLI::Range(0, 232));
+  app.add_option("--domain", options.domain_id, "DDS domain id")->check(WholeNumberIn(0, 232));
   app.add_option("--run-id", options.run_id,
                  "Join only the run with this id (default: the run of whichever orchestrator "
                  "answers first)");
@@ -128,10 +130,10 @@ int ParticipantMain(Role role, int argc, char** argv, const ParticipantFactory& 
       ->check(CLI::IsMember(DdsTransportChoices()));
   app.add_option("--join-timeout", options.join_timeout_s,
                  "Seconds to wait for an orchestrator to acknowledge, configure and start the run")
-      ->check(CLI::PositiveNumber);
+      ->check(NumberAbove(0));
   app.add_option("--step-timeout", options.step_timeout_s,
                  "Seconds to wait for the inputs of one step")
-      ->check(CLI::PositiveNumber);
+      ->check(NumberAbove(0));
   std::optional<FaultInjection> fault;
   AddMultihostOptions(app, options);
   options.identity = RoleName(role);

@@ -5,6 +5,7 @@
 #include <memory>
 #include <string>
 
+#include "dds/dds_cli.h"
 #include "dds/dds_options.h"
 #include "dds/inspect.h"
 
@@ -16,6 +17,8 @@ struct CommonOptions {
   int domain = 0;
   std::string dds_transport = kDefaultDdsTransport;
   std::string run_id;
+  std::string security_dir;      ///< authenticate as `observer` (kneecosim security init DIR)
+  std::string discovery_server;  ///< HOST:PORT; the tool is a SUPER_CLIENT there
 };
 
 /// Everything the four commands are told (filled while parsing, read by the action).
@@ -32,12 +35,18 @@ struct InspectCommandOptions {
 
 void AddCommonOptions(CLI::App* command, CommonOptions& common, bool with_run_id) {
   command->add_option("--domain", common.domain, "DDS domain id of the run")
-      ->check(CLI::Range(0, 232));
+      ->check(WholeNumberIn(0, 232));
   command->add_option("--dds-transport", common.dds_transport, kDdsTransportHelp)
       ->check(CLI::IsMember(DdsTransportChoices()));
   if (with_run_id) {
     command->add_option("--run-id", common.run_id, "Only samples of this run (default: any)");
   }
+  command->add_option("--security", common.security_dir,
+                      "Watch a secured run: the DDS Security folder of `kneecosim security init "
+                      "DIR`, used with its observer certificate (reads every topic, writes none)");
+  command->add_option("--discovery-server", common.discovery_server,
+                      "Watch a run that uses the Fast DDS Discovery Server at HOST:PORT (joins it "
+                      "as a super client, which learns of every participant)");
 }
 
 DdsOptions ToDdsOptions(const CommonOptions& common) {
@@ -46,6 +55,11 @@ DdsOptions ToDdsOptions(const CommonOptions& common) {
   dds.transport = ParseDdsTransport(common.dds_transport);
   if (!common.run_id.empty()) ValidateRunId(common.run_id);
   dds.run_id = common.run_id;
+  dds.security_dir = common.security_dir;
+  dds.identity = "observer";
+  dds.discovery_server = common.discovery_server;
+  dds.discovery_super_client = true;
+  ValidateMultihostOptions(dds);
   return dds;
 }
 
@@ -60,7 +74,7 @@ void AddInspectCommands(CLI::App& app, std::function<int()>& action) {
       "of a DDS domain, from live discovery");
   AddCommonOptions(topics, options->common, false);
   topics->add_option("--wait", options->discovery_s, "Seconds to listen to discovery (default 2)")
-      ->check(CLI::PositiveNumber);
+      ->check(NumberAbove(0));
   topics->callback([options, &action] {
     action = [options] {
       return inspect::RunTopics(ToDdsOptions(options->common), options->discovery_s);
@@ -73,11 +87,11 @@ void AddInspectCommands(CLI::App& app, std::function<int()>& action) {
       ->required();
   AddCommonOptions(echo, options->common, true);
   echo->add_option("--count", options->echo.count, "Stop after N samples (default: until Ctrl-C)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(WholeNumberIn(0));
   echo->add_option("--format", options->echo_format, "text (default), json or csv");
   echo->add_option("--timeout", options->echo.timeout_s,
                    "Exit 1 if --count samples have not arrived within S seconds (default: wait)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(NumberAbove(0, true));
   echo->callback([options, &action] {
     action = [options] {
       inspect::EchoOptions echo_options = options->echo;
@@ -93,9 +107,13 @@ void AddInspectCommands(CLI::App& app, std::function<int()>& action) {
   AddCommonOptions(hz, options->common, true);
   hz->add_option("--window", options->hz.window_s,
                  "Moving window and print period in seconds (default 1)")
-      ->check(CLI::PositiveNumber);
+      ->check(NumberAbove(0));
   hz->add_option("--count", options->hz.count, "Stop after N windows (default: until Ctrl-C)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(WholeNumberIn(0));
+  hz->add_option("--timeout", options->hz.timeout_s,
+                 "Exit 1 if the --count windows (without --count: a first sample) have not come "
+                 "within S seconds (default: wait)")
+      ->check(NumberAbove(0, true));
   hz->callback([options, &action] {
     action = [options] {
       inspect::ValidateTopic(options->hz.topic);
@@ -116,7 +134,7 @@ void AddInspectCommands(CLI::App& app, std::function<int()>& action) {
   record
       ->add_option("--timeout", options->record.timeout_s,
                    "Exit 1 if no run is done within S seconds (default: wait, Ctrl-C stops)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(NumberAbove(0, true));
   record->callback([options, &action] {
     action = [options] {
       inspect::RecordOptions record_options = options->record;

@@ -825,10 +825,25 @@ int RunHz(const DdsOptions& dds, const HzOptions& options) {
              options.window_s);
   std::unique_lock lock(mutex);
   auto next_print = Clock::now() + window;
+  // --timeout: the --count windows (without --count: a first sample) must come by then.
+  const auto deadline = options.timeout_s > 0
+                            ? Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                                 std::chrono::duration<double>(options.timeout_s))
+                            : Clock::time_point::max();
   std::int64_t windows = 0;
   while (!stop.stopped && (options.count == 0 || windows < options.count)) {
-    if (!changed.wait_until(lock, next_print, [&] { return stop.stopped; })) {
+    const bool deadline_applies = options.count > 0 || total == 0;
+    if (deadline_applies && Clock::now() >= deadline) {
+      fmt::print(
+          stderr, "hz: timeout after {} s: {} samples on {}{}\n", options.timeout_s, total,
+          options.topic,
+          options.count > 0 ? fmt::format(", {} of {} windows", windows, options.count) : "");
+      return 1;
+    }
+    const auto wake = deadline_applies ? std::min(next_print, deadline) : next_print;
+    if (!changed.wait_until(lock, wake, [&] { return stop.stopped; })) {
       const auto now = Clock::now();
+      if (now < next_print) continue;  // the deadline, checked above
       next_print = now + window;
       if (total == 0) continue;  // windows count from the first sample (discovery takes time)
       ++windows;

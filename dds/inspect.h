@@ -55,6 +55,9 @@ struct HzOptions {
   std::string topic;
   double window_s = 1.0;   ///< moving window, and the print period
   std::int64_t count = 0;  ///< stop after this many windows; 0: until SIGINT
+  /// Give up (exit 1) if the `count` windows (without count: a first sample) have not come
+  /// within this long; 0: never.
+  double timeout_s = 0;
 };
 
 /// `kneecosim hz`: once per window (counted from the first sample), the sample rate over the last

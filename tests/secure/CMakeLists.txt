@@ -32,3 +32,6 @@ kneecosim_secure_test(other_ca_refused 185 60)
 kneecosim_secure_test(wrong_role_refused 186 60)
 kneecosim_secure_test(discovery_server 187 60)
 kneecosim_secure_test(discovery_server_auto 188 60)
+# Issue 12: the watch commands on secured and Discovery Server runs (domains 211, 212).
+kneecosim_secure_test(observer_watch 211 150)
+kneecosim_secure_test(watch_discovery_server 212 90)

@@ -24,6 +24,10 @@
 #                                 written): Fast DDS 2.9's Discovery Server aborts with security
 #   discovery_server_auto         no security: `kneecosim run --discovery-server auto` gives the
 #                                 same bytes as inproc
+#   observer_watch                echo and hz with --security (the observer certificate) read a
+#                                 secured run; echo without it reads nothing (exit 1, timeout)
+#   watch_discovery_server        echo and topics with --discovery-server watch a run that uses
+#                                 `--discovery-server auto`
 # Every child is killed by the EXIT trap; every wait is bounded.
 set -uo pipefail
 # shellcheck source=../lib/test_lib.sh
@@ -268,6 +272,60 @@ EOF
       fail "trajectory.csv differs from inproc"
     grep -q '"dds_discovery": "server 127.0.0.1:' "$work/ds/run.json" ||
       fail "run.json does not record the discovery server"
+    ;;
+
+  observer_watch)
+    # The watch commands take --security and authenticate with the observer certificate that
+    # `security init` wrote: they read a secured run; without it the same command reads nothing.
+    scenario="$scenarios/pedaling.toml"
+    short=(--set cosim.t_end=60)
+    run_dds secured --security "$keys" "${secure_join[@]}" &
+    run=$!
+    pids+=($!)
+    wait_for_text "$work/secured.log" "all joined and matched" 70
+    "$bin/kneecosim" echo kneecosim/crank/state --domain "$domain" --security "$keys" --count 3 \
+      --timeout 30 >"$work/echo.out" 2>"$work/echo.log"
+    status=$?
+    [[ $status -eq 0 ]] || fail "echo --security exited with $status"
+    [[ $(grep -c '^run_id=.* step=[0-9]* theta_rad=' "$work/echo.out") -eq 3 ]] ||
+      fail "echo --security did not print 3 crank states: $(head -3 "$work/echo.out")"
+    "$bin/kneecosim" hz kneecosim/left_leg/state --domain "$domain" --security "$keys" --count 1 \
+      --timeout 30 >"$work/hz.out" 2>"$work/hz.log"
+    status=$?
+    [[ $status -eq 0 ]] || fail "hz --security exited with $status"
+    grep -q "kneecosim/left_leg/state: rate" "$work/hz.out" || fail "hz printed no rate: $(cat "$work/hz.out")"
+    # Control: the same echo without the certificate gets nothing from the running secured run.
+    kill -0 "$run" 2>/dev/null || fail "the secured run ended before the control"
+    "$bin/kneecosim" echo kneecosim/crank/state --domain "$domain" --count 1 --timeout 3 \
+      >"$work/plain-echo.out" 2>"$work/plain-echo.log"
+    status=$?
+    [[ $status -eq 1 ]] || fail "echo without --security exited with $status, not 1 (timeout)"
+    [[ ! -s $work/plain-echo.out ]] || fail "echo without --security read a secured run"
+    kill -INT "$run"
+    wait_for "$run" 20
+    echo "secured echo: $(head -1 "$work/echo.out" | cut -c1-80)"
+    ;;
+
+  watch_discovery_server)
+    # A run that discovers through a Discovery Server is watched with --discovery-server.
+    scenario="$scenarios/pedaling.toml"
+    short=(--set cosim.t_end=60)
+    run_dds ds --discovery-server auto &
+    run=$!
+    pids+=($!)
+    wait_for_text "$work/ds.log" "all joined and matched" 40
+    server="127.0.0.1:$((11900 + domain))"
+    "$bin/kneecosim" echo kneecosim/crank/state --domain "$domain" --discovery-server "$server" \
+      --count 3 --timeout 30 >"$work/echo.out" 2>"$work/echo.log"
+    status=$?
+    [[ $status -eq 0 ]] || fail "echo --discovery-server exited with $status"
+    [[ $(grep -c '^run_id=.* step=[0-9]* theta_rad=' "$work/echo.out") -eq 3 ]] ||
+      fail "echo --discovery-server did not print 3 crank states: $(head -3 "$work/echo.out")"
+    "$bin/kneecosim" topics --domain "$domain" --discovery-server "$server" --wait 2 \
+      >"$work/topics.out" 2>"$work/topics.log" || fail "topics --discovery-server failed"
+    grep -q "kneecosim/crank/state" "$work/topics.out" || fail "topics listed no crank topic"
+    kill -INT "$run"
+    wait_for "$run" 20
     ;;
 
   *)

@@ -3,8 +3,11 @@
 // analytic figures.
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
+#include <cstdio>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -22,6 +25,7 @@
 #include "orchestrator/launcher.h"
 #include "orchestrator/output.h"
 #include "orchestrator/run_recorder.h"
+#include "orchestrator/stop_signals.h"
 #include "orchestrator/sweep.h"
 
 namespace fs = std::filesystem;
@@ -33,6 +37,7 @@ struct RunOptions {
   std::string scenario_file;
   std::vector<std::string> overrides;
   std::string out;
+  bool out_given = false;  ///< --out was on the command line (even as "")
   std::string transport = "dds";
   std::string mode = "cosim";
   int domain = 0;
@@ -46,7 +51,20 @@ struct RunOptions {
 
 int Run(const RunOptions& options) {
   // Everything is validated before anything is created.
+  if (options.out_given && options.out.empty()) {
+    throw ConfigError(
+        "--out \"\": an empty folder name; give a new folder, or leave --out away for "
+        "runs/<scenario>-<time>");
+  }
   const Scenario scenario = LoadScenario(options.scenario_file, options.overrides);
+  const std::size_t points = scenario.sweep ? scenario.sweep->values.size() : 1;
+  CheckOutputFits(options.out, static_cast<std::int64_t>(points) * (scenario.StepCount() + 1),
+                  options.scenario_file);
+  if (ScenarioFileSetsNoKey(options.scenario_file)) {
+    fmt::print(stderr,
+               "kneecosim: {} sets no key: every default applies (the paper's scenario{})\n",
+               options.scenario_file, options.overrides.empty() ? "" : " with the --set overrides");
+  }
   const bool dds = options.mode == "cosim" && options.transport == "dds";
   DdsOptions dds_options;
   dds_options.domain_id = options.domain;
@@ -77,6 +95,7 @@ int Run(const RunOptions& options) {
   RunDescription description;
   description.scenario = scenario;
   description.scenario_file = options.scenario_file;
+  description.overrides = options.overrides;
   description.mode = options.mode;
   description.transport = options.mode == "monolithic" ? "none" : options.transport;
   description.make_plots = !options.no_plots;
@@ -103,13 +122,75 @@ int Run(const RunOptions& options) {
   return RecordRun(description, folder, make_stepper(scenario)).completed ? 0 : 1;
 }
 
+/// Steps to turn `a` into `b` (insert, delete, replace one character): for "did you mean".
+std::size_t EditDistance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t above = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = above;
+    }
+  }
+  return row[b.size()];
+}
+
+/// The first argument when it is not an option: `help [COMMAND]` prints help (exit 0), an unknown
+/// command is refused naming the valid ones (exit 2). Returns the exit status, or -1 to go on.
+int HandleCommandWord(CLI::App& app, int argc, char** argv) {
+  std::vector<std::string> names;
+  for (const CLI::App* command : app.get_subcommands({})) names.push_back(command->get_name());
+  if (argc < 2) {
+    fmt::print(stderr, "kneecosim: a command is required: {} (kneecosim help)\n",
+               fmt::join(names, ", "));
+    return 2;
+  }
+  if (argv[1][0] == '-') return -1;
+  const std::string word = argv[1];
+  if (std::find(names.begin(), names.end(), word) != names.end()) return -1;
+  if (word == "help") {
+    if (argc >= 3) {
+      for (CLI::App* command : app.get_subcommands({})) {
+        if (command->get_name() == argv[2]) {
+          fmt::print("{}", command->help());
+          return 0;
+        }
+      }
+    }
+    fmt::print("{}", app.help());
+    return 0;
+  }
+  std::string closest;
+  std::size_t best = 3;  // suggest only a near miss
+  for (const std::string& name : names) {
+    const std::size_t distance = EditDistance(word, name);
+    if (distance < best) {
+      best = distance;
+      closest = name;
+    }
+  }
+  fmt::print(stderr, "kneecosim: unknown command '{}'; commands: {}{} (kneecosim help)\n", word,
+             fmt::join(names, ", "), closest.empty() ? "" : "; did you mean " + closest + "?");
+  return 2;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  // A pipe (| tee) sees every line as it is printed, not at the end.
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);
+  // Ctrl-C, SIGTERM, SIGHUP: an in-process run stops at its next progress report and ends as an
+  // aborted run (run.json, partial trajectory, exit 1); a DDS run forwards them (launcher.h).
+  InstallStopSignalHandlers();
   CLI::App app{
       "kneecosim: distributed co-simulation of the knee extension-flexion cycle in "
       "bicycle riding (left leg, right leg and crank over Fast DDS)"};
   app.require_subcommand(1);
+  app.set_version_flag("--version", "kneecosim " + BuildId(),
+                       "Print the build id (what participants of one run must share) and exit");
   std::function<int()> security_action;
   AddSecurityCommand(app, security_action);
   std::function<int()> inspect_action;
@@ -124,8 +205,9 @@ int main(int argc, char** argv) {
   run->add_option("--set", run_options.overrides,
                   "Override a scenario key, table.key=value (repeatable), e.g. --set model.x=4")
       ->allow_extra_args(false);
-  run->add_option("--out", run_options.out,
-                  "Output folder (must not exist); default: a new folder runs/<scenario>-<time>");
+  CLI::Option* run_out = run->add_option(
+      "--out", run_options.out,
+      "Output folder (must not exist); default: a new folder runs/<scenario>-<time>");
   run->add_option("--transport", run_options.transport,
                   "dds: orchestrator, left leg, right leg and crank as four processes over Fast "
                   "DDS (default); inproc: all participants in this process")
@@ -134,13 +216,13 @@ int main(int argc, char** argv) {
                   "cosim: participants coupled every macro step; monolithic: one CVODE solve of "
                   "the whole system (the reference)")
       ->check(CLI::IsMember({"cosim", "monolithic"}));
-  run->add_option("--domain", run_options.domain, "DDS domain id")->check(CLI::Range(0, 232));
+  run->add_option("--domain", run_options.domain, "DDS domain id")->check(WholeNumberIn(0, 232));
   run->add_option("--dds-transport", run_options.dds_transport, kDdsTransportHelp)
       ->check(CLI::IsMember(DdsTransportChoices()));
   run->add_option("--run-id", run_options.run_id, "DDS run id (default: host-pid-time)");
   run->add_option("--join-timeout", run_options.join_timeout_s,
                   "Seconds the orchestrator waits for the three participants")
-      ->check(CLI::PositiveNumber);
+      ->check(NumberAbove(0));
   run->add_flag("--no-plots", run_options.no_plots, "Skip the PNG plots");
   run->add_option("--security", run_options.security_dir,
                   "DDS Security folder from `kneecosim security init DIR`: every process "
@@ -156,24 +238,27 @@ int main(int argc, char** argv) {
   CLI::App* figures = app.add_subcommand(
       "figures", "Draw the paper's analytic Figs. 2-4 (kink, soliton, kink-soliton)");
   figures->add_option("--out", figures_out, "Output folder (must not exist)")->required();
-  figures->add_option("--t-end", figures_t_end, "Time span in s")->check(CLI::PositiveNumber);
-  figures->add_option("--x-max", figures_x_max, "Muscle length change span")
-      ->check(CLI::PositiveNumber);
+  figures->add_option("--t-end", figures_t_end, "Time span in s")->check(NumberAbove(0));
+  figures->add_option("--x-max", figures_x_max, "Muscle length change span")->check(NumberAbove(0));
   figures->add_option("--points", figures_points, "Grid points per axis")
-      ->check(CLI::Range(2, 1000));
+      ->check(WholeNumberIn(2, 1000));
 
+  if (const int status = HandleCommandWord(app, argc, argv); status >= 0) return status;
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {
-    if (error.get_exit_code() == 0) return app.exit(error);  // --help
+    if (error.get_exit_code() == 0) return app.exit(error);  // --help, --version
     fmt::print(stderr, "kneecosim: {} (see kneecosim --help)\n", error.what());
     return 2;
   }
+  run_options.out_given = run_out->count() > 0;
   try {
     if (security_action) return security_action();
     if (inspect_action) return inspect_action();
     if (run->parsed()) return Run(run_options);
     if (figures->parsed()) {
+      if (figures_out.empty())
+        throw ConfigError("--out \"\": an empty folder name; give a new folder");
       const fs::path folder = CreateOutputFolder(figures_out, "figures");
       const bool plotted = WriteAnalyticFigures(model::TorqueDriveParams{}, folder, figures_t_end,
                                                 figures_x_max, figures_points);

@@ -55,6 +55,13 @@ int Run(Options& options, SignalWatcher& watcher) {
                     "scenario: run sweeps with `kneecosim run`",
                     options.scenario_file, scenario.sweep->key));
   }
+  if (options.out.empty()) {
+    throw ConfigError("--out \"\": an empty folder name; give a new folder");
+  }
+  // kneecosim run has checked the space for the folder it created.
+  if (!options.out_created) {
+    CheckOutputFits(options.out, scenario.StepCount() + 1, options.scenario_file);
+  }
   options.dds.transport = ParseDdsTransport(options.transport);
   options.dds.identity = "orchestrator";
   ValidateMultihostOptions(options.dds);
@@ -112,6 +119,7 @@ int Run(Options& options, SignalWatcher& watcher) {
   RunDescription description;
   description.scenario = scenario;
   description.scenario_file = options.scenario_file;
+  description.overrides = options.overrides;
   description.mode = "cosim";
   description.transport = "dds";
   description.run_id = options.dds.run_id;
@@ -128,6 +136,8 @@ int main(int argc, char** argv) {
       "kneecosim-orchestrator: steps one run of kneecosim-left-leg, kneecosim-right-leg and "
       "kneecosim-crank over DDS and records trajectory.csv, run.json and the plots"};
   Options options;
+  app.set_version_flag("--version", "kneecosim-orchestrator " + BuildId(),
+                       "Print the build id (what participants of one run must share) and exit");
   app.add_option("scenario", options.scenario_file, "Scenario TOML file")->required();
   app.add_option("--set", options.overrides, "Override a scenario key, table.key=value")
       ->allow_extra_args(false);
@@ -135,19 +145,19 @@ int main(int argc, char** argv) {
   app.add_flag("--out-created", options.out_created,
                "The --out folder was created empty for this run (by kneecosim run)")
       ->group("");
-  app.add_option("--domain", options.dds.domain_id, "DDS domain id")->check(CLI::Range(0, 232));
+  app.add_option("--domain", options.dds.domain_id, "DDS domain id")->check(WholeNumberIn(0, 232));
   app.add_option("--run-id", options.dds.run_id, "Run id (default: host-pid-time)");
   app.add_option("--join-timeout", options.dds.join_timeout_s,
                  "Seconds to wait for the three participants")
-      ->check(CLI::PositiveNumber);
+      ->check(NumberAbove(0));
   app.add_option("--step-timeout", options.dds.step_timeout_s,
                  "Seconds without a new trajectory row before the run is aborted")
-      ->check(CLI::PositiveNumber);
+      ->check(NumberAbove(0));
   app.add_option("--dds-transport", options.transport, kDdsTransportHelp)
       ->check(CLI::IsMember(DdsTransportChoices()));
   app.add_option("--grant-window", options.grant_window,
                  "Steps granted ahead of the last complete row")
-      ->check(CLI::Range(1, 100000));
+      ->check(WholeNumberIn(1, 100000));
   app.add_flag("--no-plots", options.no_plots, "Skip the PNG plots");
   AddMultihostOptions(app, options.dds);
   app.add_flag("--start-discovery-server", options.start_discovery_server,

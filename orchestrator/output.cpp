@@ -29,6 +29,58 @@ std::string HostName() {
   return name;
 }
 
+std::string SafeFolderName(const std::string& text) {
+  std::string name;
+  for (const char c : text.substr(0, 100)) {
+    const bool plain = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                       c == '.' || c == '_' || c == '-';
+    name += plain ? c : '_';
+  }
+  // Never ".", "..", a hidden name or an option-looking one.
+  for (char& c : name) {
+    if (c != '.' && c != '-') break;
+    c = '_';
+  }
+  return name.empty() ? "run" : name;
+}
+
+std::string HumanBytes(double bytes) {
+  const char* units[] = {"bytes", "kB", "MB", "GB", "TB", "PB"};
+  int unit = 0;
+  while (bytes >= 1000.0 && unit < 5) {
+    bytes /= 1000.0;
+    ++unit;
+  }
+  return unit == 0 ? fmt::format("{:.0f} {}", bytes, units[unit])
+                   : fmt::format("{:.{}f} {}", bytes, bytes < 10 ? 1 : 0, units[unit]);
+}
+
+void CheckOutputFits(const fs::path& requested, std::int64_t rows, const std::string& source) {
+  const double needed = static_cast<double>(rows) * kTrajectoryBytesPerRow;
+  // The folder the output goes to does not exist yet: ask its nearest existing ancestor.
+  std::error_code error;
+  fs::path where = fs::absolute(requested.empty() ? fs::path("runs") : requested, error);
+  while (!where.empty() && !fs::exists(where, error) && where != where.root_path()) {
+    where = where.parent_path();
+  }
+  const fs::space_info space = fs::space(where, error);
+  if (error) return;  // nothing to compare with: let the run find out
+  const double available = static_cast<double>(space.available);
+  const std::string estimate =
+      fmt::format("about {} of output ({} rows of trajectory.csv at about {} bytes each)",
+                  HumanBytes(needed), rows, kTrajectoryBytesPerRow);
+  if (needed > available) {
+    throw ConfigError(fmt::format(
+        "{}: the run would write {}, but {} has {} free: shorten cosim.t_end or raise cosim.step",
+        source, estimate, where.string(), HumanBytes(available)));
+  }
+  if (needed > 1e9) {
+    fmt::print(stderr, "kneecosim: {}: this run writes {} into {} ({} free)\n", source, estimate,
+               where.string(), HumanBytes(available));
+    std::fflush(stderr);
+  }
+}
+
 fs::path CreateOutputFolder(const fs::path& requested, const std::string& name) {
   std::error_code error;
   if (!requested.empty()) {
@@ -45,8 +97,8 @@ fs::path CreateOutputFolder(const fs::path& requested, const std::string& name) 
     }
     return requested;
   }
-  const fs::path base =
-      fs::path("runs") / fmt::format("{}-{:%Y%m%d-%H%M%S}", name, fmt::gmtime(std::time(nullptr)));
+  const fs::path base = fs::path("runs") / fmt::format("{}-{:%Y%m%d-%H%M%S}", SafeFolderName(name),
+                                                       fmt::gmtime(std::time(nullptr)));
   fs::create_directories(base.parent_path(), error);
   for (int attempt = 0; attempt < 1000; ++attempt) {
     const fs::path candidate =

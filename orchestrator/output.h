@@ -16,9 +16,26 @@
 namespace kneecosim {
 
 /// Creates `requested` (which must not exist; ConfigError otherwise), or, if empty, a new
-/// timestamped folder runs/<name>-<UTC time> under the current directory.
+/// timestamped folder runs/<SafeFolderName(name)>-<UTC time> under the current directory.
 std::filesystem::path CreateOutputFolder(const std::filesystem::path& requested,
                                          const std::string& name);
+
+/// `text` (a scenario name: user text) as one harmless path component: letters, digits, '.',
+/// '_' and '-' kept, anything else '_', no leading '.' or '-' (never "..", never a separator).
+std::string SafeFolderName(const std::string& text);
+
+/// Bytes of trajectory.csv per row, about (measured on the paper and pedaling scenarios: the
+/// nine %.17g columns).
+inline constexpr int kTrajectoryBytesPerRow = 168;
+
+/// "1.2 GB", "340 MB".
+std::string HumanBytes(double bytes);
+
+/// Before a run: refuses (ConfigError naming `source`, the estimate and the free space) output of
+/// `rows` trajectory rows that cannot fit where `requested` (or runs/ if empty) will be, and says
+/// the estimate on stderr when it is over 1 GB.
+void CheckOutputFits(const std::filesystem::path& requested, std::int64_t rows,
+                     const std::string& source);
 
 /// Writes trajectory.csv.partial row by row; Commit() renames it to trajectory.csv.
 class TrajectoryWriter {

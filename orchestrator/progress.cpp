@@ -18,17 +18,27 @@ ProgressLine::ProgressLine(std::string label, std::int64_t total_steps, double s
 ProgressLine::~ProgressLine() { Finish(); }
 
 void ProgressLine::Update(std::int64_t steps_done) {
-  if (!enabled_) return;
   const auto now = std::chrono::steady_clock::now();
-  if (now - last_draw_ < std::chrono::milliseconds(200) && steps_done < total_steps_) return;
+  // A terminal gets one redrawn line; a pipe or file a plain line every few seconds (a log read
+  // through `| tee` shows the run is alive), none for a run shorter than that.
+  const auto period = enabled_ ? std::chrono::milliseconds(200) : kPlainLinePeriod;
+  const bool due = now - last_draw_ >= period;
+  const bool last = steps_done >= total_steps_;
+  if (enabled_ ? !due && !last : !due || last) return;
   last_draw_ = now;
   const double elapsed = std::chrono::duration<double>(now - start_).count();
   const double rate = elapsed > 0 ? steps_done / elapsed : 0.0;
   const double left = rate > 0 ? (total_steps_ - steps_done) / rate : 0.0;
-  fmt::print(stderr, "\r\033[K{}: step {}/{}  t = {:.3f} s  {:.0f} steps/s  {:.1f} s left", label_,
-             steps_done, total_steps_, steps_done * step_s_, rate, left);
+  const std::string text =
+      fmt::format("{}: step {}/{}  t = {:.3f} s  {:.0f} steps/s  {:.1f} s left", label_, steps_done,
+                  total_steps_, steps_done * step_s_, rate, left);
+  if (enabled_) {
+    fmt::print(stderr, "\r\033[K{}", text);
+    drawn_ = true;
+  } else {
+    fmt::print(stderr, "{}\n", text);
+  }
   std::fflush(stderr);
-  drawn_ = true;
 }
 
 void ProgressLine::Finish() {

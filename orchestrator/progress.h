@@ -1,7 +1,8 @@
 #pragma once
 /// @file
-/// Progress of a long run on a terminal: step, simulated time, steps/s, time left. Silent when
-/// standard error is not a terminal (CI logs, pipes).
+/// Progress of a long run: step, simulated time, steps/s, time left, on standard error. On a
+/// terminal one line redrawn every 0.2 s; otherwise (a pipe, `| tee`, a CI log) a plain line every
+/// kPlainLinePeriod.
 
 #include <chrono>
 #include <cstdint>
@@ -9,11 +10,14 @@
 
 namespace kneecosim {
 
+/// How often a progress line is printed when standard error is not a terminal.
+inline constexpr std::chrono::seconds kPlainLinePeriod{5};
+
 class ProgressLine {
  public:
   ProgressLine(std::string label, std::int64_t total_steps, double step_s);
   ~ProgressLine();
-  /// Redraws at most every 0.2 s.
+  /// Redraws at most every 0.2 s (a terminal), prints at most every kPlainLinePeriod (else).
   void Update(std::int64_t steps_done);
   /// Clears the line.
   void Finish();

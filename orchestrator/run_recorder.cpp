@@ -6,12 +6,14 @@
 #include <chrono>
 #include <cmath>
 #include <map>
+#include <vector>
 
 #include "config/scenario_loader.h"
 #include "model/errors.h"
 #include "orchestrator/output.h"
 #include "orchestrator/participants.h"
 #include "orchestrator/progress.h"
+#include "orchestrator/stop_signals.h"
 #include "runtime/monolithic.h"
 
 namespace kneecosim {
@@ -28,16 +30,73 @@ nlohmann::ordered_json LocalParticipants() {
   return participants;
 }
 
-/// The rows at t = 1, 2, 5, 10 s (those within the run), for the summary on stdout.
+/// The steps the terminal summary shows: a tenth, a fifth, half and all of the run (1, 2, 5 and
+/// 10 s for a 10 s run), on the step grid.
+std::vector<std::int64_t> SummarySteps(const Scenario& scenario) {
+  std::vector<std::int64_t> steps;
+  const std::int64_t count = scenario.StepCount();
+  for (const double fraction : {0.1, 0.2, 0.5, 1.0}) {
+    const auto step =
+        static_cast<std::int64_t>(std::llround(fraction * static_cast<double>(count)));
+    if (step > 0 && (steps.empty() || step > steps.back())) steps.push_back(step);
+  }
+  return steps;
+}
+
+/// True if the crank is coupled to the knees (it then moves them and is worth showing).
+bool CrankCoupled(const Scenario& scenario) {
+  return scenario.crank.cleat_stiffness != 0.0 || scenario.crank.cleat_damping != 0.0;
+}
+
+/// The rows of SummarySteps, for the summary on stdout; the crank's columns when it is coupled.
 void PrintSummary(const Scenario& scenario, const std::map<std::int64_t, TrajectoryRow>& marks) {
   if (marks.empty()) return;
-  fmt::print("{:>6}  {:>12}  {:>12}  {:>12}  {:>12}\n", "t (s)", "left q", "left q'", "right q",
-             "right q'");
+  const bool crank = CrankCoupled(scenario);
+  // Enough decimals for the first row's time (0.05 s in a 0.5 s run).
+  const double first_t = marks.begin()->second.t_s;
+  const int decimals =
+      first_t >= 0.1 ? 2 : std::min(9, 1 + static_cast<int>(std::ceil(-std::log10(first_t))));
+  const int width = std::max(6, decimals + 4);
+  fmt::print("{:>{}}  {:>12}  {:>12}  {:>12}  {:>12}{}\n", "t (s)", width, "left q", "left q'",
+             "right q", "right q'",
+             crank ? fmt::format("  {:>12}  {:>12}", "crank theta", "crank theta'") : "");
   for (const auto& [step, row] : marks) {
-    fmt::print("{:>6.2f}  {:>12.8f}  {:>12.8f}  {:>12.8f}  {:>12.8f}\n", row.t_s, row.left_q,
-               row.left_qdot, row.right_q, row.right_qdot);
+    fmt::print(
+        "{:>{}.{}f}  {:>12.8f}  {:>12.8f}  {:>12.8f}  {:>12.8f}{}\n", row.t_s, width, decimals,
+        row.left_q, row.left_qdot, row.right_q, row.right_qdot,
+        crank ? fmt::format("  {:>12.8f}  {:>12.8f}", row.crank_theta, row.crank_omega) : "");
   }
-  (void)scenario;
+}
+
+/// What the model was doing when the solver gave up, and what to try, ahead of the solver's own
+/// words (which stay, at the end). Other failures are returned as they are.
+std::string ExplainFailure(const std::string& error) {
+  if (error.find("CVode") == std::string::npos) return error;
+  struct Subject {
+    const char* role;
+    const char* what;
+  };
+  static const Subject kSubjects[] = {
+      {"left_leg", "the left knee's equation (J q'' + a q' + b q^3 = c T(t, x) + u)"},
+      {"right_leg", "the right knee's equation (J q'' + a q' + b q^3 = c_right T(t - tau, x) + u)"},
+      {"crank", "the crank's equation (I theta'' + d_c theta' = pedal torques)"},
+      {"monolithic", "the coupled knees and crank"},
+  };
+  std::size_t first = std::string::npos;
+  const char* what = "the model's equations";
+  for (const Subject& subject : kSubjects) {
+    const std::size_t at = error.find(subject.role);
+    if (at < first) {
+      first = at;
+      what = subject.what;
+    }
+  }
+  return fmt::format(
+      "the solver could not integrate {}: the motion grows too fast to follow (a gain or "
+      "parameter far from the paper's J = a = b = c = 1?); try values closer to the paper's "
+      "(model.c, model.c_right, model.J, model.a, model.b, crank.*), or a looser cosim.rtol / "
+      "cosim.atol. Solver: {}",
+      what, error);
 }
 
 }  // namespace
@@ -51,6 +110,7 @@ RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
   json["kneecosim_version"] = KNEECOSIM_VERSION;
   json["scenario"] = scenario.name;
   json["scenario_file"] = description.scenario_file.string();
+  json["overrides"] = description.overrides;
   json["scenario_hash"] = ScenarioHash(scenario);
   json["mode"] = description.mode;
   json["transport"] = description.transport;
@@ -60,16 +120,17 @@ RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
   TrajectoryWriter writer(folder);
   std::map<std::int64_t, TrajectoryRow> marks;
   std::map<std::int64_t, bool> wanted;
-  for (const double t : {1.0, 2.0, 5.0, 10.0}) {
-    const auto step = static_cast<std::int64_t>(std::llround(t / scenario.cosim.step_s));
-    if (step <= scenario.StepCount()) wanted[step] = true;
-  }
+  for (const std::int64_t step : SummarySteps(scenario)) wanted[step] = true;
   const RowSink sink = [&](std::int64_t step, const TrajectoryRow& row) {
     writer.Write(row);
     if (wanted.contains(step)) marks[step] = row;
   };
   ProgressLine progress_line(scenario.name, scenario.StepCount(), scenario.cosim.step_s);
-  const ProgressCallback progress = [&](std::int64_t steps) { progress_line.Update(steps); };
+  // A stop signal (orchestrator/stop_signals.h) ends the stepping here, on the error path below.
+  const ProgressCallback progress = [&](std::int64_t steps) {
+    ThrowIfStopRequested();
+    progress_line.Update(steps);
+  };
 
   nlohmann::ordered_json participants = LocalParticipants();
   nlohmann::ordered_json extra = nlohmann::ordered_json::object();
@@ -81,7 +142,7 @@ RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
     result.completed = true;
   } catch (const std::exception& error) {
     progress_line.Finish();
-    result.error = error.what();
+    result.error = ExplainFailure(error.what());
     result.trajectory = writer.Abandon();
   }
   const std::chrono::duration<double> wall = std::chrono::steady_clock::now() - started;
@@ -110,9 +171,7 @@ RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
         (folder / "trajectory.png").string(),
         "--title",
         fmt::format("{} ({}, {})", scenario.name, description.mode, description.transport)};
-    if (scenario.crank.cleat_stiffness != 0.0 || scenario.crank.cleat_damping != 0.0) {
-      plot.arguments.push_back("--crank");
-    }
+    if (CrankCoupled(scenario)) plot.arguments.push_back("--crank");
     if (RunPlotScript(plot)) json["plots"] = {"trajectory.png"};
   }
   WriteRunJson(folder, json);

@@ -7,6 +7,7 @@
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "runtime/lockstep.h"
 #include "runtime/scenario.h"
@@ -17,8 +18,9 @@ namespace kneecosim {
 struct RunDescription {
   Scenario scenario;
   std::filesystem::path scenario_file;
-  std::string mode = "cosim";        ///< cosim | monolithic
-  std::string transport = "inproc";  ///< inproc | dds
+  std::vector<std::string> overrides;  ///< the --set assignments given, as typed
+  std::string mode = "cosim";          ///< cosim | monolithic
+  std::string transport = "inproc";    ///< inproc | dds
   std::string run_id;
   bool make_plots = true;
   bool quiet = false;  ///< no summary on stdout

@@ -3,10 +3,12 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 
 #include "config/scenario_loader.h"
 #include "orchestrator/output.h"
+#include "orchestrator/stop_signals.h"
 
 namespace kneecosim {
 
@@ -23,38 +25,93 @@ ForceVelocityVerdict CheckForceVelocity(const std::vector<PeakVelocity>& points)
   return verdict;
 }
 
+namespace {
+
+/// The keys the paper makes its force-velocity claim about (Figs. 7-8).
+bool PaperClaimsAbout(const std::string& key) { return key == "model.J" || key == "model.a"; }
+
+/// What was measured for one knee, and the paper's verdict where it has one and the run can
+/// judge it: a peak must lie inside every point's run (else the value is an end value, |q'|
+/// still growing at t_end).
+std::string SayVerdict(const char* knee, bool falls, const std::string& short_key,
+                       const std::string& key, const std::vector<std::string>& no_peak,
+                       double t_end_s, std::string& paper_claim) {
+  if (!no_peak.empty()) {
+    std::string values;
+    for (const std::string& value : no_peak) values += (values.empty() ? "" : ", ") + value;
+    paper_claim = "cannot be judged";
+    return fmt::format(
+        "{} knee: no peak of |q'| within t_end = {} s for {} = {} (|q'| still growing at the "
+        "end): the table holds end values, not peaks; run longer to compare peaks{}",
+        knee, t_end_s, short_key, values,
+        PaperClaimsAbout(key) ? " (the paper's claim cannot be judged from this run)" : "");
+  }
+  const std::string measured =
+      fmt::format("{} knee: peak |q'| {} as {} grows", knee,
+                  falls ? "falls monotonically" : "does NOT fall monotonically", short_key);
+  if (!PaperClaimsAbout(key)) {
+    paper_claim = "none (the paper claims nothing about " + key + ")";
+    return measured;
+  }
+  paper_claim = falls ? "holds" : "does not hold";
+  return measured +
+         (falls ? " (the paper's claim holds)" : " (the paper's claim does not hold here)");
+}
+
+}  // namespace
+
 bool RunSweep(const RunDescription& description, const fs::path& folder,
               const std::function<Stepper(const Scenario&)>& make_stepper) {
   const Sweep& sweep = *description.scenario.sweep;
   const std::string short_key = sweep.key.substr(sweep.key.find('.') + 1);
   std::vector<PeakVelocity> peaks;
+  std::vector<std::string> left_no_peak, right_no_peak;
   std::vector<std::string> plot_runs;
   bool all_completed = true;
+  std::string stopped;
   nlohmann::ordered_json points = nlohmann::ordered_json::array();
   for (std::size_t i = 0; i < sweep.values.size(); ++i) {
+    const std::string value_text = fmt::format("{}", sweep.values[i]);
+    if (StopSignalReceived() != 0) {
+      // Interrupted: the points not run yet are listed as such, and the sweep ends.
+      points.push_back({{"value", sweep.values[i]}, {"status", "not run"}});
+      continue;
+    }
     RunDescription point = description;
     point.scenario = SweepPoint(description.scenario, i);
     point.quiet = true;
-    const fs::path point_folder = folder / fmt::format("{}_{}", short_key, sweep.values[i]);
+    const fs::path point_folder = folder / fmt::format("{}_{}", short_key, value_text);
     fs::create_directory(point_folder);
-    fmt::print("[{}/{}] {} = {} -> {}\n", i + 1, sweep.values.size(), sweep.key, sweep.values[i],
+    fmt::print("[{}/{}] {} = {} -> {}\n", i + 1, sweep.values.size(), sweep.key, value_text,
                point_folder.string());
+    std::fflush(stdout);  // a pipe (| tee) sees each point as it starts
     const RecordedRun run = RecordRun(point, point_folder, make_stepper(point.scenario));
     points.push_back({{"value", sweep.values[i]},
                       {"folder", point_folder.filename().string()},
                       {"status", run.completed ? "completed" : "aborted"},
                       {"trajectory_sha256", run.trajectory_sha256}});
     if (!run.completed) {
-      fmt::print(stderr, "kneecosim: sweep point {} = {} aborted: {}\n", sweep.key, sweep.values[i],
+      fmt::print(stderr, "kneecosim: sweep point {} = {} aborted: {}\n", sweep.key, value_text,
                  run.error);
       all_completed = false;
+      if (StopSignalReceived() != 0) stopped = run.error;
       continue;
     }
     PeakVelocity peak{sweep.values[i], 0.0, 0.0};
-    for (const TrajectoryRow& row : ReadTrajectory(run.trajectory)) {
-      peak.left_peak_qdot = std::max(peak.left_peak_qdot, std::fabs(row.left_qdot));
-      peak.right_peak_qdot = std::max(peak.right_peak_qdot, std::fabs(row.right_qdot));
+    const std::vector<TrajectoryRow> rows = ReadTrajectory(run.trajectory);
+    std::size_t left_at = 0, right_at = 0;
+    for (std::size_t r = 0; r < rows.size(); ++r) {
+      if (std::fabs(rows[r].left_qdot) > peak.left_peak_qdot) {
+        peak.left_peak_qdot = std::fabs(rows[r].left_qdot);
+        left_at = r;
+      }
+      if (std::fabs(rows[r].right_qdot) > peak.right_peak_qdot) {
+        peak.right_peak_qdot = std::fabs(rows[r].right_qdot);
+        right_at = r;
+      }
     }
+    if (!rows.empty() && left_at + 1 == rows.size()) left_no_peak.push_back(value_text);
+    if (!rows.empty() && right_at + 1 == rows.size()) right_no_peak.push_back(value_text);
     peaks.push_back(peak);
     plot_runs.push_back("--run");
     plot_runs.push_back(fmt::format("{}={}", sweep.values[i], run.trajectory.string()));
@@ -70,25 +127,30 @@ bool RunSweep(const RunDescription& description, const fs::path& folder,
     table << fmt::format("{:.17g},{:.17g},{:.17g}\n", p.value, p.left_peak_qdot, p.right_peak_qdot);
     fmt::print("{:>8}  {:>14.8f}  {:>14.8f}\n", p.value, p.left_peak_qdot, p.right_peak_qdot);
   }
-  const auto say = [&](const char* knee, bool falls) {
-    return fmt::format(
-        "{} knee: peak |q'| {} as {} grows{}", knee,
-        falls ? "falls monotonically" : "does NOT fall monotonically", short_key,
-        falls ? " (the paper's claim holds)" : " (the paper's claim does not hold here)");
-  };
-  const std::string left_line = say("left", verdict.left_falls);
-  const std::string right_line = say("right", verdict.right_falls);
+  const double t_end_s = description.scenario.cosim.t_end_s;
+  std::string left_claim, right_claim;
+  const std::string left_line = SayVerdict("left", verdict.left_falls, short_key, sweep.key,
+                                           left_no_peak, t_end_s, left_claim);
+  const std::string right_line = SayVerdict("right", verdict.right_falls, short_key, sweep.key,
+                                            right_no_peak, t_end_s, right_claim);
   fmt::print("{}\n{}\n", left_line, right_line);
 
   nlohmann::ordered_json json;
   json["sweep"] = sweep.key;
   json["figure"] = sweep.figure;
+  json["scenario_file"] = description.scenario_file.string();
+  json["overrides"] = description.overrides;
   json["points"] = points;
   json["force_velocity"] = {{"left_falls_monotonically", verdict.left_falls},
                             {"right_falls_monotonically", verdict.right_falls},
+                            {"left_peak_within_run", left_no_peak.empty()},
+                            {"right_peak_within_run", right_no_peak.empty()},
+                            {"left_paper_claim", left_claim},
+                            {"right_paper_claim", right_claim},
                             {"left", left_line},
                             {"right", right_line}};
   json["status"] = all_completed ? "completed" : "aborted";
+  if (!stopped.empty()) json["reason"] = stopped;
 
   if (description.make_plots && !plot_runs.empty()) {
     PlotCommand plot;

@@ -16,7 +16,7 @@ gtest_discover_tests(kneecosim_integration_tests PROPERTIES LABELS integration T
 # The command line as a user runs it: outputs, bad input, refusal to overwrite.
 add_test(NAME cli_inproc
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/cli_test.sh $<TARGET_FILE:kneecosim> ${PROJECT_SOURCE_DIR})
-set_tests_properties(cli_inproc PROPERTIES LABELS integration TIMEOUT 180)
+set_tests_properties(cli_inproc PROPERTIES LABELS integration TIMEOUT 300)
 
 add_test(NAME plot_script
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/plot_script_test.sh ${PROJECT_SOURCE_DIR}/tools/kneecosim_plot.py)

@@ -13,6 +13,8 @@
 #                      left/right/crank columns equal trajectory.csv's for every step (string
 #                      equality of the %.17g numbers); the run is byte-identical to inproc
 #   bad_input          unknown topic, bad format, existing --out: exit 2, one-line error
+#   hz_silent          nobody writes: hz (with and without --count), echo and record end by
+#                      themselves with --timeout, exit 1
 # Every child is killed by the EXIT trap; every wait is bounded.
 set -uo pipefail
 # shellcheck source=../lib/test_lib.sh
@@ -141,6 +143,30 @@ EOF
     grep -q "interval min .* ms  max .* ms  mean .* ms  std .* ms" "$work/hz.out" ||
       fail "hz: no spread"
     wait_for "$run_pid" 60 || fail "the run failed with hz watching"
+    ;;
+
+  hz_silent)
+    # Issue 12: hz on a topic nobody writes ends by itself with --timeout (exit 1, saying so);
+    # echo and record do the same with theirs.
+    started=$SECONDS
+    "$inspect" hz kneecosim/crank/state --domain "$domain" --count 2 --timeout 2 \
+      >"$work/hz.out" 2>"$work/hz.log" &
+    hz=$!
+    pids+=("$hz")
+    wait_for "$hz" 15
+    status=$?
+    [[ $status -eq 1 ]] || fail "hz --timeout 2 on a silent topic exited with $status, not 1"
+    grep -q "hz: timeout after 2 s: 0 samples on kneecosim/crank/state, 0 of 2 windows" \
+      "$work/hz.log" || fail "hz did not say it timed out: $(cat "$work/hz.log")"
+    [[ ! -s $work/hz.out ]] || fail "hz printed a rate for a silent topic"
+    "$inspect" hz kneecosim/crank/state --domain "$domain" --timeout 1 >"$work/hz2.out" 2>"$work/hz2.log"
+    [[ $? -eq 1 ]] || fail "hz --timeout 1 without --count did not exit 1"
+    "$inspect" echo kneecosim/crank/state --domain "$domain" --count 1 --timeout 1 \
+      >"$work/echo.out" 2>"$work/echo.log"
+    [[ $? -eq 1 ]] || fail "echo --timeout 1 on a silent topic did not exit 1"
+    "$inspect" record --out "$work/rec" --domain "$domain" --timeout 1 >"$work/rec.out" 2>"$work/rec.log"
+    [[ $? -eq 1 ]] || fail "record --timeout 1 with no run did not exit 1"
+    echo "silent topic: every watch command ended by itself in $((SECONDS - started)) s"
     ;;
 
   record)

@@ -301,7 +301,7 @@ EOF
     status=$?
     [[ $status -eq 1 ]] || fail "echo without --security exited with $status, not 1 (timeout)"
     [[ ! -s $work/plain-echo.out ]] || fail "echo without --security read a secured run"
-    kill -INT "$run"
+    pkill -INT -P "$run"
     wait_for "$run" 20
     echo "secured echo: $(head -1 "$work/echo.out" | cut -c1-80)"
     ;;
@@ -324,7 +324,7 @@ EOF
     "$bin/kneecosim" topics --domain "$domain" --discovery-server "$server" --wait 2 \
       >"$work/topics.out" 2>"$work/topics.log" || fail "topics --discovery-server failed"
     grep -q "kneecosim/crank/state" "$work/topics.out" || fail "topics listed no crank topic"
-    kill -INT "$run"
+    pkill -INT -P "$run"
     wait_for "$run" 20
     ;;
 

@@ -28,6 +28,7 @@ kneecosim_faults_test(sigterm 130 40 signal TERM)
 # Issue 12: SIGHUP to the launcher alone, and to its process group (a closed terminal).
 kneecosim_faults_test(sighup 210 40 signal HUP)
 kneecosim_faults_test(sighup_group 213 40 signal HUP group)
+kneecosim_faults_test(sweep_sigint 217 40 sweep_signal INT)
 # 2. Joining: missing roles, a duplicate role, another build id or protocol version.
 kneecosim_faults_test(join_missing 131 30 join_missing)
 kneecosim_faults_test(duplicate_role 132 30 duplicate)

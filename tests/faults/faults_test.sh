@@ -10,6 +10,8 @@
 #                         run.json aborted, partial trajectory kept, no process left after 5 s
 #   signal SIG [group]    SIGINT, SIGTERM or SIGHUP to `kneecosim run` mid-run (group: to its
 #                         whole process group, as a closed terminal does): clean abort, same checks
+#   sweep_signal SIG      SIG to a DDS sweep mid-point: the point and the sweep aborted, no
+#                         further point, no participant left
 #   join_missing          orchestrator + left leg only, --join-timeout 2: exit 1 naming the rest
 #   duplicate             two cranks: exit 1 naming both (host and pid), nothing recorded
 #   identity build|protocol  a left leg of another build id / protocol version is refused with
@@ -163,6 +165,32 @@ case $case_name in
     assert_aborted_record "interrupted by"
     echo "measured: signal $signal all_exited $exited"
     echo "ok: SIG$signal: clean abort in $exited s"
+    ;;
+
+  sweep_signal)
+    # A DDS sweep: this kneecosim is each point's orchestrator and spawns its participants.
+    signal=$1
+    log=$work/run.log
+    "$bin/kneecosim" run "$scenarios/sweep_fig8_a.toml" --set cosim.t_end=600 --no-plots \
+      --out "$work/run" --domain "$domain" >"$log" 2>&1 &
+    launcher=$!
+    pids+=("$launcher")
+    children=()
+    for name in kneecosim-left-leg kneecosim-right-leg kneecosim-crank; do
+      children+=("$(child_pid "$launcher" "$name")") || fail "$name was not started"
+    done
+    pids+=("${children[@]}")
+    wait_for_rows "$work/run/a_1/trajectory.csv.partial" 1000 60
+    kill -"$signal" "$launcher"
+    sent_at=$(now)
+    await_failed_run "$sent_at"
+    less_than "$exited" 3 || fail "took $exited s to stop"
+    grep -q '"status": "aborted"' "$work/run/run.json" || fail "the sweep's run.json does not say aborted"
+    grep -q '"reason": "interrupted by SIG'"$signal" "$work/run/run.json" || fail "the sweep's run.json gives no reason"
+    [[ $(grep -c '"status": "not run"' "$work/run/run.json") -eq 3 ]] || fail "the other points are not listed as not run"
+    [[ ! -e $work/run/a_2 ]] || fail "a further point ran"
+    grep -q '"status": "aborted"' "$work/run/a_1/run.json" || fail "the point's run.json does not say aborted"
+    echo "ok: DDS sweep SIG$signal: clean abort in $exited s"
     ;;
 
   join_missing)

@@ -50,6 +50,10 @@ struct RunOptions {
 };
 
 int Run(const RunOptions& options) {
+  // Ctrl-C, SIGTERM, SIGHUP: an in-process run stops at its next progress report and ends as an
+  // aborted run (run.json, partial trajectory, exit 1); a DDS run forwards them (launcher.h).
+  // Only `run`: the other commands keep the default actions (the watch commands their own).
+  InstallStopSignalHandlers();
   // Everything is validated before anything is created.
   if (options.out_given && options.out.empty()) {
     throw ConfigError(
@@ -182,9 +186,6 @@ int HandleCommandWord(CLI::App& app, int argc, char** argv) {
 int main(int argc, char** argv) {
   // A pipe (| tee) sees every line as it is printed, not at the end.
   std::setvbuf(stdout, nullptr, _IOLBF, 0);
-  // Ctrl-C, SIGTERM, SIGHUP: an in-process run stops at its next progress report and ends as an
-  // aborted run (run.json, partial trajectory, exit 1); a DDS run forwards them (launcher.h).
-  InstallStopSignalHandlers();
   CLI::App app{
       "kneecosim: distributed co-simulation of the knee extension-flexion cycle in "
       "bicycle riding (left leg, right leg and crank over Fast DDS)"};

@@ -10,6 +10,7 @@
 
 #include <CLI/CLI.hpp>
 #include <chrono>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <memory>
@@ -132,6 +133,7 @@ int Run(Options& options, SignalWatcher& watcher) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // a pipe (| tee) sees every line as it is printed
   CLI::App app{
       "kneecosim-orchestrator: steps one run of kneecosim-left-leg, kneecosim-right-leg and "
       "kneecosim-crank over DDS and records trajectory.csv, run.json and the plots"};

@@ -193,24 +193,8 @@ Value FromToml(const toml::node& node, const KeySpec& key, const std::string& so
   Fail(source, key.FullName(), ShowNode(node), "wrong type; expected " + key.valid);
 }
 
-/// Checks that involve several keys.
-void ValidateTogether(const Scenario& s, const std::string& source) {
-  const double ratio = s.drive.tau_s / s.cosim.step_s;
-  if (std::fabs(ratio - std::round(ratio)) > 1e-9 * std::max(1.0, ratio) || std::round(ratio) < 1) {
-    Fail(source, "model.tau / cosim.step",
-         fmt::format("{} / {} = {}", s.drive.tau_s, s.cosim.step_s, ratio),
-         "must be a whole number >= 1 (choose step = tau / n)");
-  }
-  const double steps = s.cosim.t_end_s / s.cosim.step_s;
-  if (std::fabs(steps - std::round(steps)) > 1e-9 * std::max(1.0, steps)) {
-    Fail(source, "cosim.t_end / cosim.step",
-         fmt::format("{} / {} = {}", s.cosim.t_end_s, s.cosim.step_s, steps),
-         "must be a whole number of steps");
-  }
-  if (steps > 1e9) {
-    Fail(source, "cosim.t_end / cosim.step", fmt::format("{}", steps), "at most 1e9 steps");
-  }
-}
+/// Checks that involve several keys (defined below; the sweep points use it).
+void ValidateTogether(const Scenario& s, const std::string& source);
 
 void ApplySweep(Scenario& scenario, const toml::table& sweep, const std::string& source) {
   for (auto&& [name, node] : sweep) {
@@ -321,6 +305,25 @@ void ApplyOverride(Scenario& scenario, toml::table& sweep, const std::string& as
     }
   }
   Apply(scenario, *spec, value, where);
+}
+
+/// Checks that involve several keys.
+void ValidateTogether(const Scenario& s, const std::string& source) {
+  const double ratio = s.drive.tau_s / s.cosim.step_s;
+  if (std::fabs(ratio - std::round(ratio)) > 1e-9 * std::max(1.0, ratio) || std::round(ratio) < 1) {
+    Fail(source, "model.tau / cosim.step",
+         fmt::format("{} / {} = {}", s.drive.tau_s, s.cosim.step_s, ratio),
+         "must be a whole number >= 1 (choose step = tau / n)");
+  }
+  const double steps = s.cosim.t_end_s / s.cosim.step_s;
+  if (std::fabs(steps - std::round(steps)) > 1e-9 * std::max(1.0, steps)) {
+    Fail(source, "cosim.t_end / cosim.step",
+         fmt::format("{} / {} = {}", s.cosim.t_end_s, s.cosim.step_s, steps),
+         "must be a whole number of steps");
+  }
+  if (steps > 1e9) {
+    Fail(source, "cosim.t_end / cosim.step", fmt::format("{}", steps), "at most 1e9 steps");
+  }
 }
 
 Scenario FromTable(const toml::table& root, const std::string& source,

@@ -64,6 +64,7 @@ void RecordLostOrchestrator(const DdsLaunch& launch, pid_t pid, const std::strin
       pid, how, last_row);
   nlohmann::ordered_json json;
   json["scenario_file"] = launch.scenario_file.string();
+  json["overrides"] = launch.overrides;
   json["mode"] = "cosim";
   json["transport"] = "dds";
   json["run_id"] = launch.options.run_id;

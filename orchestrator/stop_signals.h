@@ -4,7 +4,7 @@
 /// monolithic, the points of a sweep): the handler only records the signal (async-signal-safe);
 /// the stepping loop looks at it through its progress callback (every 256 steps, every window)
 /// and stops by throwing, so the run ends on the ordinary error path: an aborted run.json, the
-/// partial trajectory, exit 1. A second signal of the same kind ends the process at once.
+/// partial trajectory, exit 1. A second stop signal ends the process at once.
 
 namespace kneecosim {
 

@@ -1,5 +1,13 @@
 add_executable(kneecosim main.cpp analytic_figures.cpp)
-target_link_libraries(kneecosim PRIVATE kneecosim_orchestrator_core kneecosim_security_command kneecosim_inspect_commands CLI11::CLI11 fmt::fmt)
+# `kneecosim dashboard`: cpp-httplib serves web/ (copied to ${PROJECT_BINARY_DIR}/web).
+add_library(kneecosim_dashboard_command dashboard_command.cpp)
+target_compile_definitions(kneecosim_dashboard_command PRIVATE KNEECOSIM_WEB_DIR="${PROJECT_BINARY_DIR}/web")
+target_include_directories(kneecosim_dashboard_command PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(kneecosim_dashboard_command
+  PUBLIC CLI11::CLI11
+  PRIVATE kneecosim_dashboard_observer kneecosim_dds PkgConfig::HTTPLIB nlohmann_json::nlohmann_json fmt::fmt)
+add_dependencies(kneecosim_dashboard_command kneecosim_web)
+target_link_libraries(kneecosim PRIVATE kneecosim_orchestrator_core kneecosim_security_command kneecosim_inspect_commands kneecosim_dashboard_command CLI11::CLI11 fmt::fmt)
 # --transport dds: the launcher, and the four executables it starts from this folder.
 target_link_libraries(kneecosim PRIVATE kneecosim_dds_run)
 add_dependencies(kneecosim

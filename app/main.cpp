@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "app/analytic_figures.h"
+#include "app/dashboard_command.h"
 #include "app/inspect_commands.h"
 #include "app/security_command.h"
 #include "config/scenario_loader.h"
@@ -114,6 +115,8 @@ int main(int argc, char** argv) {
   AddSecurityCommand(app, security_action);
   std::function<int()> inspect_action;
   AddInspectCommands(app, inspect_action);
+  std::function<int()> dashboard_action;
+  AddDashboardCommand(app, dashboard_action);
 
   RunOptions run_options;
   CLI::App* run =
@@ -172,6 +175,7 @@ int main(int argc, char** argv) {
   try {
     if (security_action) return security_action();
     if (inspect_action) return inspect_action();
+    if (dashboard_action) return dashboard_action();
     if (run->parsed()) return Run(run_options);
     if (figures->parsed()) {
       const fs::path folder = CreateOutputFolder(figures_out, "figures");

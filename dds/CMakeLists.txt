@@ -34,3 +34,9 @@ target_include_directories(kneecosim_inspect_commands PUBLIC ${PROJECT_SOURCE_DI
 target_link_libraries(kneecosim_inspect_commands
   PUBLIC CLI11::CLI11
   PRIVATE kneecosim_inspect kneecosim_dds)
+
+# The live dashboard's data source (dds/dashboard_observer.h): plain structs, no Fast DDS types.
+add_library(kneecosim_dashboard_observer dashboard_observer.cpp)
+target_link_libraries(kneecosim_dashboard_observer
+  PUBLIC kneecosim_runtime
+  PRIVATE kneecosim_dds kneecosim_idl fastrtps fastcdr fmt::fmt nlohmann_json::nlohmann_json)

@@ -1,0 +1,553 @@
+// The dashboard's passive DDS observer (dds/dashboard_observer.h): the one file that knows which
+// topics and wire types the dashboard's numbers come from.
+//
+// Topics read (README.md, "Over DDS"):
+//   kneecosim/config                 RELIABLE, TRANSIENT_LOCAL: scenario name, step, geometry
+//   kneecosim/announce_ack, ready    RELIABLE, VOLATILE: who joined (host, pid), who is ready
+//   kneecosim/done, abort            RELIABLE (done TRANSIENT_LOCAL): the end of a run
+//   kneecosim/<role>/record          BEST_EFFORT, VOLATILE: every role's states in batches
+// The per-step kneecosim/<role>/state topics are not read: the record topics carry the same
+// numbers at 1/32 of the sample rate, so an attached dashboard costs the stepping path almost
+// nothing. A lost BEST_EFFORT batch leaves a gap of up to 32 rows in the plots, nothing more.
+
+#include "dds/dashboard_observer.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <condition_variable>
+#include <deque>
+#include <map>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "dds/bus.h"
+#include "model/errors.h"
+
+namespace kneecosim::dashboard {
+
+using namespace dds_internal;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+/// The name every passive tool has on the domain (dds/inspect.cpp): `kneecosim topics` lists it
+/// as an observer, and the orchestrator never takes it for a participant.
+constexpr const char* kObserverName = "kneecosim-observer";
+/// Steps/s is measured over the complete rows that arrived in this last stretch of wall time.
+constexpr std::chrono::milliseconds kRateWindow{2000};
+/// Half-filled rows further than this behind the newest complete row are dropped (their batch
+/// of another role was lost: BEST_EFFORT).
+constexpr std::int64_t kPendingHorizonSteps = 4096;
+
+/// The role slot of a wire role (0 left leg, 1 right leg, 2 crank); -1 if unknown.
+int RoleIndex(RoleId role) {
+  switch (role) {
+    case ROLE_LEFT_LEG:
+      return 0;
+    case ROLE_RIGHT_LEG:
+      return 1;
+    case ROLE_CRANK:
+      return 2;
+  }
+  return -1;
+}
+constexpr std::array<const char*, 3> kRoleNames = {"left_leg", "right_leg", "crank"};
+
+/// What a passive reader reports: a sample with its writer's DDS participant, or that a writer
+/// of a participant was matched (+1) or unmatched (-1).
+template <class Message>
+using SampleCallback = std::function<void(const Message&, const ParticipantId& writer)>;
+using MatchCallback = std::function<void(const ParticipantId& writer, int change)>;
+
+class AnyReader {
+ public:
+  virtual ~AnyReader() = default;
+};
+
+/// A DataReader that never slows its writers unless `reliable` (for the low-rate handshake
+/// topics only): no data-sharing, BEST_EFFORT and VOLATILE otherwise.
+template <class PubSubType>
+class PassiveReader final : public AnyReader, public fdds::DataReaderListener {
+ public:
+  using Message = typename PubSubType::type;
+
+  PassiveReader(Domain& domain, const char* topic, const EndpointQos& endpoint, bool reliable,
+                SampleCallback<Message> on_sample, MatchCallback on_match)
+      : domain_(domain), on_sample_(std::move(on_sample)), on_match_(std::move(on_match)) {
+    fdds::DataReaderQos qos = domain.ReaderQos(endpoint);
+    // A BEST_EFFORT data-sharing reader of a KEEP_ALL writer was seen to fill the writer's
+    // history (dds/inspect.cpp): observers never use data-sharing.
+    qos.data_sharing().off();
+    if (!reliable) {
+      qos.reliability().kind = fdds::BEST_EFFORT_RELIABILITY_QOS;
+      qos.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
+    }
+    reader_ =
+        domain_.subscriber()->create_datareader(domain_.GetTopic<PubSubType>(topic), qos, this);
+    if (reader_ == nullptr) {
+      throw ProtocolError(std::string("DDS: cannot create the dashboard's reader on ") + topic +
+                          domain_.RefusalHint());
+    }
+  }
+  ~PassiveReader() override { domain_.subscriber()->delete_datareader(reader_); }
+  PassiveReader(const PassiveReader&) = delete;
+  PassiveReader& operator=(const PassiveReader&) = delete;
+
+  void on_data_available(fdds::DataReader* reader) override {
+    Message message;
+    fdds::SampleInfo info;
+    while (reader->take_next_sample(&message, &info) == ReturnCode_t::RETCODE_OK) {
+      if (info.valid_data) on_sample_(message, WriterIdOf(info));
+    }
+  }
+  void on_subscription_matched(fdds::DataReader*,
+                               const fdds::SubscriptionMatchedStatus& status) override {
+    if (status.current_count_change != 0) {
+      on_match_(ParticipantOf(status.last_publication_handle), status.current_count_change);
+    }
+  }
+
+ private:
+  Domain& domain_;
+  SampleCallback<Message> on_sample_;
+  MatchCallback on_match_;
+  fdds::DataReader* reader_ = nullptr;
+};
+
+/// A trajectory row being filled by the three roles' record batches.
+struct PendingRow {
+  TrajectoryPoint point;
+  std::array<bool, 3> have{false, false, false};
+};
+
+/// One participant of one run.
+struct ParticipantState {
+  bool seen = false;
+  std::string host;
+  std::int64_t pid = 0;
+  bool joined = false, ready = false, stepping = false, done = false, left = false;
+  std::int64_t last_step = -1;
+  std::optional<ParticipantId> process;  ///< its DDS participant, from any sample it wrote
+};
+
+/// Everything the observer keeps of one run.
+struct RunState {
+  std::string run_id;
+  Clock::time_point first_seen;
+  bool configured = false;
+  std::string scenario_name, scenario_json;
+  std::int64_t step_count = 0;
+  double step_s = 0, t_end_s = 0;
+  LegGeometry geometry;
+  std::optional<ParticipantId> orchestrator;  ///< the config's writer
+  bool orchestrator_left = false;
+  std::array<ParticipantState, 3> participants;
+  std::map<std::int64_t, PendingRow> pending;  ///< by step
+  std::deque<TrajectoryPoint> points;          ///< complete rows, in step order
+  std::optional<std::string> abort_reason;
+  /// (arrival, step) of complete rows, for steps/s.
+  std::deque<std::pair<Clock::time_point, std::int64_t>> arrivals;
+  std::optional<std::pair<Clock::time_point, std::int64_t>> first_arrival, last_arrival;
+};
+
+/// Reads the scenario's name, step, end time and leg geometry from its canonical JSON
+/// (config/scenario_loader.h, ScenarioToJson); what is missing keeps its default.
+void ReadScenario(const std::string& json_text, RunState& run) {
+  const nlohmann::json json = nlohmann::json::parse(json_text, nullptr, false);
+  if (json.is_discarded() || !json.is_object()) return;
+  const auto number = [&](const char* table, const char* key, double& out) {
+    if (json.contains(table) && json[table].contains(key) && json[table][key].is_number()) {
+      out = json[table][key].get<double>();
+    }
+  };
+  if (json.contains("scenario") && json["scenario"].contains("name") &&
+      json["scenario"]["name"].is_string()) {
+    run.scenario_name = json["scenario"]["name"].get<std::string>();
+  }
+  number("cosim", "step", run.step_s);
+  number("cosim", "t_end", run.t_end_s);
+  LegGeometry& g = run.geometry;
+  if (json.contains("crank") && json["crank"].contains("kinematics") &&
+      json["crank"]["kinematics"].is_string()) {
+    g.kinematics = json["crank"]["kinematics"].get<std::string>();
+  }
+  number("crank", "radius", g.crank_radius_m);
+  number("crank", "thigh", g.thigh_length_m);
+  number("crank", "shank", g.shank_length_m);
+  number("crank", "hip_x", g.hip_x_m);
+  number("crank", "hip_y", g.hip_y_m);
+  number("crank", "q0", g.q0_rad);
+  number("crank", "amplitude", g.amplitude_rad);
+}
+
+}  // namespace
+
+class DashboardObserver::Impl {
+ public:
+  explicit Impl(const DdsOptions& dds)
+      : run_filter_(dds.run_id), start_(Clock::now()), domain_(dds, kObserverName) {
+    const auto match = [this](const ParticipantId& writer, int change) {
+      if (change < 0) OnWriterLeft(writer);
+    };
+    const auto ignore_match = [](const ParticipantId&, int) {};
+    readers_.push_back(std::make_unique<PassiveReader<RunConfigMsgPubSubType>>(
+        domain_, kConfigTopic, kConfigQos, true,
+        [this](const RunConfigMsg& m, const ParticipantId& w) { OnConfig(m, w); }, match));
+    readers_.push_back(std::make_unique<PassiveReader<AnnounceAckMsgPubSubType>>(
+        domain_, kAnnounceAckTopic, kHandshakeQos, true,
+        [this](const AnnounceAckMsg& m, const ParticipantId&) { OnAnnounceAck(m); }, ignore_match));
+    readers_.push_back(std::make_unique<PassiveReader<ReadyMsgPubSubType>>(
+        domain_, kReadyTopic, kHandshakeQos, true,
+        [this](const ReadyMsg& m, const ParticipantId& w) { OnReady(m, w); }, ignore_match));
+    readers_.push_back(std::make_unique<PassiveReader<StepDoneMsgPubSubType>>(
+        domain_, kDoneTopic, kDoneQos, true,
+        [this](const StepDoneMsg& m, const ParticipantId& w) { OnDone(m, w); }, ignore_match));
+    readers_.push_back(std::make_unique<PassiveReader<AbortMsgPubSubType>>(
+        domain_, kAbortTopic, kAbortQos, true,
+        [this](const AbortMsg& m, const ParticipantId&) { OnAbort(m); }, ignore_match));
+    for (const char* topic : {kLeftLegRecordTopic, kRightLegRecordTopic}) {
+      readers_.push_back(std::make_unique<PassiveReader<LegRecordMsgPubSubType>>(
+          domain_, topic, kStateQos, false,
+          [this](const LegRecordMsg& m, const ParticipantId& w) { OnLegRecord(m, w); }, match));
+    }
+    readers_.push_back(std::make_unique<PassiveReader<CrankRecordMsgPubSubType>>(
+        domain_, kCrankRecordTopic, kStateQos, false,
+        [this](const CrankRecordMsg& m, const ParticipantId& w) { OnCrankRecord(m, w); }, match));
+  }
+
+  ~Impl() {
+    readers_.clear();  // no callback runs after this
+  }
+
+  std::vector<RunSnapshot> Runs() const {
+    std::lock_guard lock(mutex_);
+    std::vector<const RunState*> ordered;
+    for (const auto& [id, run] : runs_) ordered.push_back(&run);
+    std::sort(ordered.begin(), ordered.end(),
+              [](const RunState* a, const RunState* b) { return a->first_seen < b->first_seen; });
+    std::vector<RunSnapshot> out;
+    for (const RunState* run : ordered) out.push_back(Snapshot(*run));
+    return out;
+  }
+
+  std::vector<TrajectoryPoint> Points(const std::string& run_id, std::int64_t after_step,
+                                      std::size_t max_points) const {
+    std::lock_guard lock(mutex_);
+    const auto it = runs_.find(run_id);
+    if (it == runs_.end()) return {};
+    const auto& points = it->second.points;
+    auto from = std::upper_bound(
+        points.begin(), points.end(), after_step,
+        [](std::int64_t step, const TrajectoryPoint& point) { return step < point.step; });
+    std::vector<TrajectoryPoint> out;
+    for (; from != points.end() && out.size() < max_points; ++from) out.push_back(*from);
+    return out;
+  }
+
+  std::uint64_t WaitForChange(std::uint64_t version, std::chrono::milliseconds timeout) const {
+    std::unique_lock lock(mutex_);
+    changed_.wait_for(lock, timeout, [&] { return closed_ || version_ != version; });
+    return version_;
+  }
+
+  void Close() {
+    std::lock_guard lock(mutex_);
+    closed_ = true;
+    changed_.notify_all();
+  }
+
+ private:
+  /// The run a sample belongs to, created at its first sample; nullptr if filtered out.
+  RunState* RunOf(const WireRunId& wire) {
+    const std::string run_id = GetRunId(wire);
+    if (run_id.empty() || (!run_filter_.empty() && run_id != run_filter_)) return nullptr;
+    auto [it, created] = runs_.try_emplace(run_id);
+    if (created) {
+      it->second.run_id = run_id;
+      it->second.first_seen = Clock::now();
+    }
+    return &it->second;
+  }
+
+  void Changed() {
+    ++version_;
+    changed_.notify_all();
+  }
+
+  ParticipantState* Slot(RunState& run, RoleId role) {
+    const int index = RoleIndex(role);
+    return index < 0 ? nullptr : &run.participants[static_cast<std::size_t>(index)];
+  }
+
+  void OnConfig(const RunConfigMsg& m, const ParticipantId& writer) {
+    std::lock_guard lock(mutex_);
+    RunState* run = RunOf(m.run_id());
+    if (run == nullptr) return;
+    run->configured = true;
+    run->step_count = m.step_count();
+    run->scenario_json = m.scenario_json();
+    run->orchestrator = writer;
+    ReadScenario(run->scenario_json, *run);
+    for (TrajectoryPoint& point : run->points) {  // rows that came before the configuration
+      point.t_s = static_cast<double>(point.step) * run->step_s;
+    }
+    Changed();
+  }
+
+  void OnAnnounceAck(const AnnounceAckMsg& m) {
+    if (!m.accepted()) return;
+    std::lock_guard lock(mutex_);
+    RunState* run = RunOf(m.run_id());
+    if (run == nullptr) return;
+    ParticipantState* p = Slot(*run, m.role());
+    if (p == nullptr) return;
+    p->seen = p->joined = true;
+    p->host = m.host().to_string();
+    p->pid = m.pid();
+    Changed();
+  }
+
+  void OnReady(const ReadyMsg& m, const ParticipantId& writer) {
+    std::lock_guard lock(mutex_);
+    RunState* run = RunOf(m.run_id());
+    if (run == nullptr) return;
+    ParticipantState* p = Slot(*run, m.role());
+    if (p == nullptr) return;
+    p->seen = p->joined = p->ready = true;
+    p->host = m.host().to_string();
+    p->pid = m.pid();
+    p->process = writer;
+    Changed();
+  }
+
+  void OnDone(const StepDoneMsg& m, const ParticipantId& writer) {
+    std::lock_guard lock(mutex_);
+    RunState* run = RunOf(m.run_id());
+    if (run == nullptr) return;
+    ParticipantState* p = Slot(*run, m.role());
+    if (p == nullptr) return;
+    p->seen = p->done = true;
+    p->process = writer;
+    Changed();
+  }
+
+  void OnAbort(const AbortMsg& m) {
+    std::lock_guard lock(mutex_);
+    RunState* run = RunOf(m.run_id());
+    if (run == nullptr || run->abort_reason) return;
+    run->abort_reason = fmt::format("{}: {}", m.origin().to_string(), m.reason().to_string());
+    Changed();
+  }
+
+  /// A writer of DDS participant `writer` was unmatched: if it is a process of a run that had
+  /// not finished, that process left (exited, killed, or silent for its lease).
+  void OnWriterLeft(const ParticipantId& writer) {
+    std::lock_guard lock(mutex_);
+    bool any = false;
+    for (auto& [id, run] : runs_) {
+      for (ParticipantState& p : run.participants) {
+        if (p.process == writer && !p.left) p.left = any = true;
+      }
+      if (run.orchestrator == writer && !run.orchestrator_left) {
+        run.orchestrator_left = any = true;
+      }
+    }
+    if (any) Changed();
+  }
+
+  // The two functions that read the per-step states (today: the record batches).
+
+  /// A leg's record batch: q, q' of each step it holds go into the rows of those steps.
+  void OnLegRecord(const LegRecordMsg& m, const ParticipantId& writer) {
+    std::lock_guard lock(mutex_);
+    RunState* run = RunOf(m.run_id());
+    if (run == nullptr) return;
+    const int index = RoleIndex(m.role());
+    if (index != 0 && index != 1) return;
+    for (const LegRecordEntry& e : m.entries()) {
+      PendingRow& row = run->pending[e.step()];
+      if (index == 0) {
+        row.point.left_q_rad = e.q_rad();
+        row.point.left_qdot_rad_s = e.qdot_rad_s();
+      } else {
+        row.point.right_q_rad = e.q_rad();
+        row.point.right_qdot_rad_s = e.qdot_rad_s();
+      }
+      row.have[static_cast<std::size_t>(index)] = true;
+    }
+    AfterRecord(*run, static_cast<std::size_t>(index), m.step(), writer);
+  }
+
+  /// The crank's record batch: theta, theta' of each step it holds.
+  void OnCrankRecord(const CrankRecordMsg& m, const ParticipantId& writer) {
+    std::lock_guard lock(mutex_);
+    RunState* run = RunOf(m.run_id());
+    if (run == nullptr) return;
+    for (const CrankRecordEntry& e : m.entries()) {
+      PendingRow& row = run->pending[e.step()];
+      row.point.crank_theta_rad = e.theta_rad();
+      row.point.crank_omega_rad_s = e.omega_rad_s();
+      row.have[2] = true;
+    }
+    AfterRecord(*run, 2, m.step(), writer);
+  }
+
+  /// After a batch of role `index` up to `last_step`: moves every complete row into the
+  /// trajectory, and counts the arrival for steps/s.
+  void AfterRecord(RunState& run, std::size_t index, std::int64_t last_step,
+                   const ParticipantId& writer) {
+    ParticipantState& p = run.participants[index];
+    p.seen = p.stepping = true;
+    p.process = writer;
+    p.last_step = std::max(p.last_step, last_step);
+    const auto now = Clock::now();
+    std::int64_t newest = run.points.empty() ? -1 : run.points.back().step;
+    for (auto it = run.pending.begin(); it != run.pending.end();) {
+      const PendingRow& row = it->second;
+      if (!(row.have[0] && row.have[1] && row.have[2])) {
+        ++it;
+        continue;
+      }
+      TrajectoryPoint point = row.point;
+      point.step = it->first;
+      point.t_s = static_cast<double>(point.step) * run.step_s;  // t_k = k h, as the recorder
+      if (point.step > newest) {
+        run.points.push_back(point);
+        newest = point.step;
+      } else {  // a late batch (BEST_EFFORT does not order): keep the rows sorted
+        const auto at = std::lower_bound(
+            run.points.begin(), run.points.end(), point.step,
+            [](const TrajectoryPoint& a, std::int64_t step) { return a.step < step; });
+        if (at == run.points.end() || at->step != point.step) run.points.insert(at, point);
+      }
+      it = run.pending.erase(it);
+    }
+    while (run.points.size() > kMaxPointsPerRun) run.points.pop_front();
+    std::erase_if(run.pending,
+                  [&](const auto& entry) { return entry.first < newest - kPendingHorizonSteps; });
+    if (newest >= 0 && (!run.last_arrival || run.last_arrival->second != newest)) {
+      if (!run.first_arrival) run.first_arrival = std::make_pair(now, newest);
+      run.last_arrival = std::make_pair(now, newest);
+      run.arrivals.emplace_back(now, newest);
+      while (run.arrivals.size() > 2 && run.arrivals.front().first < now - kRateWindow) {
+        run.arrivals.pop_front();
+      }
+    }
+    Changed();
+  }
+
+  RunSnapshot Snapshot(const RunState& run) const {
+    RunSnapshot s;
+    s.run_id = run.run_id;
+    s.scenario_name = run.scenario_name;
+    s.scenario_json = run.scenario_json;
+    s.step_count = run.step_count;
+    s.step_s = run.step_s;
+    s.t_end_s = run.t_end_s;
+    s.geometry = run.geometry;
+    s.first_seen_s = std::chrono::duration<double>(run.first_seen - start_).count();
+    s.step = run.points.empty() ? -1 : run.points.back().step;
+    s.t_s = run.points.empty() ? 0.0 : run.points.back().t_s;
+
+    bool all_done = true, any_stepping = false, any_seen = false;
+    std::string lost;
+    for (std::size_t i = 0; i < run.participants.size(); ++i) {
+      const ParticipantState& p = run.participants[i];
+      all_done = all_done && p.done;
+      any_stepping = any_stepping || p.stepping;
+      any_seen = any_seen || p.seen;
+      if (p.left && !p.done && !run.abort_reason) {
+        lost += (lost.empty() ? "" : ", ") + std::string(kRoleNames[i]);
+      }
+    }
+    for (std::size_t i = 0; i < run.participants.size(); ++i) {
+      const ParticipantState& p = run.participants[i];
+      if (!p.seen) continue;
+      ParticipantInfo info;
+      info.role = kRoleNames[i];
+      info.host = p.host;
+      info.pid = p.pid;
+      if (!p.host.empty()) info.addresses = domain_.RemoteAddresses(p.host, p.pid);
+      info.last_step = p.last_step;
+      if (p.done) {
+        info.phase = "done";
+      } else if (p.left) {
+        info.phase = run.abort_reason ? "stopped" : "lost";
+      } else if (p.stepping) {
+        info.phase = "stepping";
+      } else if (p.ready) {
+        info.phase = "ready";
+      } else {
+        info.phase = "joined";
+      }
+      s.participants.push_back(info);
+    }
+
+    if (all_done) {
+      s.status = "done";
+    } else if (run.abort_reason) {
+      s.status = "aborted";
+      s.reason = *run.abort_reason;
+    } else if (!lost.empty()) {
+      s.status = "lost";
+      s.reason = "lost " + lost + " (its process left before its last step)";
+    } else if (run.orchestrator_left) {
+      s.status = "lost";
+      s.reason = "the orchestrator left before the end of the run";
+    } else if (any_stepping) {
+      s.status = "stepping";
+    } else if (any_seen) {
+      s.status = "joining";
+    } else {
+      s.status = "configured";
+    }
+
+    // Steps/s: over the last kRateWindow while the run goes on, over the whole run once over.
+    std::optional<std::pair<Clock::time_point, std::int64_t>> from, to;
+    if (s.status == "stepping" && run.arrivals.size() >= 2) {
+      from = run.arrivals.front();
+      to = run.arrivals.back();
+    } else if (run.first_arrival && run.last_arrival) {
+      from = run.first_arrival;
+      to = run.last_arrival;
+    }
+    if (from && to && to->first > from->first) {
+      s.steps_per_s = static_cast<double>(to->second - from->second) /
+                      std::chrono::duration<double>(to->first - from->first).count();
+      s.real_time_factor = s.steps_per_s * run.step_s;
+    }
+    return s;
+  }
+
+  const std::string run_filter_;
+  const Clock::time_point start_;
+  mutable std::mutex mutex_;
+  mutable std::condition_variable changed_;
+  std::uint64_t version_ = 1;
+  bool closed_ = false;
+  std::map<std::string, RunState> runs_;
+  Domain domain_;
+  std::vector<std::unique_ptr<AnyReader>> readers_;  // after everything they write to
+};
+
+DashboardObserver::DashboardObserver(const DdsOptions& dds) : impl_(std::make_unique<Impl>(dds)) {}
+DashboardObserver::~DashboardObserver() = default;
+
+std::vector<RunSnapshot> DashboardObserver::Runs() const { return impl_->Runs(); }
+
+std::vector<TrajectoryPoint> DashboardObserver::Points(const std::string& run_id,
+                                                       std::int64_t after_step,
+                                                       std::size_t max_points) const {
+  return impl_->Points(run_id, after_step, max_points);
+}
+
+std::uint64_t DashboardObserver::WaitForChange(std::uint64_t version,
+                                               std::chrono::milliseconds timeout) const {
+  return impl_->WaitForChange(version, timeout);
+}
+
+void DashboardObserver::Close() { impl_->Close(); }
+
+}  // namespace kneecosim::dashboard

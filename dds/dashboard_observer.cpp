@@ -128,6 +128,7 @@ struct ParticipantState {
   std::string host;
   std::int64_t pid = 0;
   bool joined = false, ready = false, stepping = false, done = false, left = false;
+  bool left_before_end = false;  ///< left before its done and before any abort: lost
   std::int64_t last_step = -1;
   std::optional<ParticipantId> process;  ///< its DDS participant, from any sample it wrote
 };
@@ -348,7 +349,10 @@ class DashboardObserver::Impl {
     bool any = false;
     for (auto& [id, run] : runs_) {
       for (ParticipantState& p : run.participants) {
-        if (p.process == writer && !p.left) p.left = any = true;
+        if (p.process == writer && !p.left) {
+          p.left = any = true;
+          p.left_before_end = !p.done && !run.abort_reason;
+        }
       }
       if (run.orchestrator == writer && !run.orchestrator_left) {
         run.orchestrator_left = any = true;
@@ -458,7 +462,7 @@ class DashboardObserver::Impl {
       all_done = all_done && p.done;
       any_stepping = any_stepping || p.stepping;
       any_seen = any_seen || p.seen;
-      if (p.left && !p.done && !run.abort_reason) {
+      if (p.left_before_end) {
         lost += (lost.empty() ? "" : ", ") + std::string(kRoleNames[i]);
       }
     }
@@ -474,7 +478,7 @@ class DashboardObserver::Impl {
       if (p.done) {
         info.phase = "done";
       } else if (p.left) {
-        info.phase = run.abort_reason ? "stopped" : "lost";
+        info.phase = p.left_before_end ? "lost" : "stopped";
       } else if (p.stepping) {
         info.phase = "stepping";
       } else if (p.ready) {

@@ -164,7 +164,8 @@ function drawFigure(s) {
   const g = s.geometry;
   const caption = document.getElementById("figure-caption");
   caption.textContent = g.kinematics === "planar"
-      ? "Planar leg map: hip, thigh, shank, foot clipped to the pedal (dashed: cleat stretch)."
+      ? "Planar leg map: hip, thigh, shank; the foot where the knee angle q puts it on the line " +
+        "from the hip to its pedal; dashed: to the pedal (the cleat's stretch)."
       : "Schematic (cosine pedal map): each knee's angle drawn on the planar leg geometry; " +
         "dashed: the line to its pedal.";
   if (!s.last) return;

@@ -7,12 +7,14 @@
 #   browser    the dashboard on a free port, headless Chromium (puppeteer-core) on its page, then
 #              a live `kneecosim run scenarios/pedaling.toml`: the page lists the run's three
 #              participants stepping (host and pid as in run.json), reaches "done", and the rows
-#              it received (its last one, step 10000, and samples of its plot data) equal the
+#              it received (its last one, step 10000 or within one BEST_EFFORT record batch of
+#              it, and samples of its plot data) equal the
 #              run's trajectory.csv rows of those steps; a POST is refused; a screenshot is saved
 #              (to $KNEECOSIM_DASHBOARD_SCREENSHOT if set, else into the test's folder).
 #              Skipped (exit 77) without /usr/bin/chromium, node or web/node_modules.
 #   bad_input  a bad --port, a port in use, a bad --bind, an address not of this host, a bad
-#              --plot-every: exit 2, one line naming the option
+#              --plot-every: exit 2, one line naming the option; the running dashboard answers
+#              GET, refuses POST, and exits 0 on SIGTERM
 # Every child is killed by the EXIT trap; every wait is bounded.
 set -uo pipefail
 here=$(dirname "$(realpath "${BASH_SOURCE[0]}")")
@@ -126,7 +128,8 @@ for sample in samples:
     for column in columns:
         if float(sample[column]) != float(row[column]):
             failures.append(f"step {step} {column}: page {sample[column]} csv {row[column]}")
-if int(page["last"]["step"]) != len(rows) - 1:
+# The record topics are read BEST_EFFORT: a lost last batch (256 steps at most) is tolerated.
+if not len(rows) - 1 - 256 <= int(page["last"]["step"]) <= len(rows) - 1:
     failures.append(f"last row on the page is step {page['last']['step']}, the run has {len(rows) - 1}")
 if failures:
     print("\n".join(failures))

@@ -508,6 +508,10 @@ class DashboardObserver::Impl {
       s.status = "configured";
     }
 
+    // s.iterations_per_window stays empty: today's wire carries no waveform iterations. Once
+    // the state topics carry windows (per role, window and iteration), the functions that read
+    // them (OnLegRecord, OnCrankRecord) can count the iterations per converged window here.
+
     // Steps/s: over the last kRateWindow while the run goes on, over the whole run once over.
     std::optional<std::pair<Clock::time_point, std::int64_t>> from, to;
     if (s.status == "stepping" && run.arrivals.size() >= 2) {

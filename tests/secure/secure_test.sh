@@ -164,7 +164,9 @@ case $case_name in
     # which forges from the moment the run has joined until it has ended (SIGTERM). (A forger
     # started before the run was seen, in CI, to have none of its samples delivered once the run
     # had its id.)
-    run_dds plain --run-id "$run_id-plain" &
+    # Paced (5x real time: 4 s): unpaced, waveform iteration steps 20,000 steps in a fraction of
+    # a second, before the forger has matched every reader.
+    run_dds plain --run-id "$run_id-plain" --pace 5 &
     plain=$!
     pids+=($!)
     wait_for_text "$work/plain.log" "all joined and matched" 40
@@ -202,7 +204,7 @@ EOF
     # The secured run joins first: with an unsecured participant present from the start, Fast
     # DDS 2.9 was seen to leave a secured process's handshake unfinished for over 30 s (README.md,
     # "With DDS Security"). The forger then forges while it steps, until it has ended.
-    run_dds secured --security "$keys" "${secure_join[@]}" --run-id "$run_id" &
+    run_dds secured --security "$keys" "${secure_join[@]}" --run-id "$run_id" --pace 5 &
     secured=$!
     pids+=($!)
     wait_for_text "$work/secured.log" "all joined and matched" 70

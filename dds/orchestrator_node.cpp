@@ -23,6 +23,9 @@ using Clock = std::chrono::steady_clock;
 namespace {
 
 constexpr std::chrono::milliseconds kDoneTimeout{5000};
+/// Two of the participants' announce resend periods (200 ms): every participant already on the
+/// domain announces within it (README "What happens when...", duplicate role).
+constexpr std::chrono::milliseconds kRosterSettle{400};
 
 std::chrono::milliseconds Seconds(double seconds) {
   return std::chrono::milliseconds(static_cast<std::int64_t>(seconds * 1000.0));
@@ -54,8 +57,15 @@ struct DdsOrchestrator::Impl {
         ack_writer(domain, kAnnounceAckTopic, kHandshakeQos, Notifier()),
         grant_writer(domain, kGrantTopic, kGrantQos, Notifier()),
         abort_writer(domain, kAbortTopic, kAbortQos),
-        announce_reader(domain, kAnnounceTopic, kHandshakeQos,
-                        [this](const AnnounceMsg& m, const WriterId& w) { OnAnnounce(m, w); }),
+        announce_reader(
+            domain, kAnnounceTopic, kHandshakeQos,
+            [this](const AnnounceMsg& m, const WriterId& w) { OnAnnounce(m, w); },
+            [this] {
+              std::lock_guard lock(mutex);
+              last_announce_match = Clock::now();
+              ++events;
+              changed.notify_all();
+            }),
         ready_reader(domain, kReadyTopic, kHandshakeQos, [this](const ReadyMsg& m) { OnReady(m); }),
         done_reader(domain, kDoneTopic, kDoneQos, [this](const StepDoneMsg& m) { OnDone(m); }),
         abort_reader(domain, kAbortTopic, kAbortQos, [this](const AbortMsg& m) { OnAbort(m); }),
@@ -253,6 +263,7 @@ struct DdsOrchestrator::Impl {
         {
           std::lock_guard lock(mutex);
           accepted_writers[a.role] = a.writer;
+          last_accept = Clock::now();
         }
         Acknowledge(a, true, "");
       } else if (it != joined.end() && it->second.host == a.host && it->second.pid == a.pid) {
@@ -320,9 +331,19 @@ struct DdsOrchestrator::Impl {
         continue;
       }
       ThrowIfOver();
-      if (JoinMissing().empty()) break;
+      // The roster is fixed only once every process already on the domain has been heard: a
+      // full settle period (two announce periods) after the last acceptance and after the last
+      // announce writer matched. A second process of a role that was there before the run
+      // started thus always fails the run instead of losing a race to the first.
+      const auto settled_at = std::max(last_accept, last_announce_match) + kRosterSettle;
+      if (JoinMissing().empty() && Clock::now() >= settled_at) break;
       const std::uint64_t seen = events;
-      if (!changed.wait_until(lock, deadline, [&] { return events != seen || stop_reason; })) {
+      const auto wake_at = JoinMissing().empty() ? std::min(settled_at, deadline) : deadline;
+      if (!changed.wait_until(lock, wake_at, [&] { return events != seen || stop_reason; }) &&
+          wake_at == settled_at) {
+        continue;  // settled: checked above
+      }
+      if (Clock::now() >= deadline && events == seen && !stop_reason) {
         if (!announces.empty()) continue;
         throw ProtocolError(fmt::format(
             "join timeout: after {} s run {} on DDS domain {} is {} (start "
@@ -493,6 +514,7 @@ struct DdsOrchestrator::Impl {
   std::int64_t unknown_writer_samples = 0;
   std::map<Role, WriterId> accepted_writers;  // the DDS participant of each joined process
   std::int64_t complete_rows = 0;             // trajectory rows recorded (steps 0..n-1)
+  Clock::time_point last_accept{}, last_announce_match{};  // for the roster's settle period
 
   // DDS entities: declared after the state their listeners touch, so they are destroyed first.
   Domain domain;

@@ -32,6 +32,7 @@ kneecosim_faults_test(sweep_sigint 217 40 sweep_signal INT)
 # 2. Joining: missing roles, a duplicate role, another build id or protocol version.
 kneecosim_faults_test(join_missing 131 30 join_missing)
 kneecosim_faults_test(duplicate_role 132 30 duplicate)
+kneecosim_faults_test(duplicate_before_start 141 240 duplicate_before_start 20)
 kneecosim_faults_test(other_build_id 133 30 identity build)
 kneecosim_faults_test(other_protocol 134 30 identity protocol)
 # 3. Isolation: two runs at once on one domain.

@@ -14,6 +14,8 @@
 #                         further point, no participant left
 #   join_missing          orchestrator + left leg only, --join-timeout 2: exit 1 naming the rest
 #   duplicate             two cranks: exit 1 naming both (host and pid), nothing recorded
+#   duplicate_before_start N  two left legs, right leg and crank up before the orchestrator:
+#                         the run never goes ahead, N times in a row
 #   identity build|protocol  a left leg of another build id / protocol version is refused with
 #                         both versions in the message
 #   numerical cvode|nan|inf  CVODE failure (--set model.c=1e300) or an injected NaN/Inf
@@ -247,6 +249,47 @@ case $case_name in
       "$work/left-leg.log" || fail "the left leg was not told: $(cat "$work/left-leg.log")"
     echo "ok: $(grep -o 'two crank participants.*' "$work/orchestrator.log" | head -1)"
     echo "left leg: $(tail -1 "$work/left-leg.log")"
+    ;;
+
+  duplicate_before_start)
+    # Two left legs, the right leg and the crank all there before the orchestrator: the roster
+    # is fixed only once every process on the domain has been heard, so the run never goes
+    # ahead with one of the two (it did in 3 runs of 8 before). N times in a row.
+    count=$1
+    for ((i = 1; i <= count; i++)); do
+      round=$work/round-$i
+      mkdir -p "$round"
+      round_pids=()
+      for name in left-leg left-leg right-leg crank; do
+        # Whichever announce the orchestrator had not answered when it aborted waits out its
+        # join timeout ("no orchestrator acknowledged it"): keep that short.
+        "$bin/kneecosim-$name" --domain "$domain" --join-timeout 5 >>"$round/$name.log" 2>&1 &
+        round_pids+=($!)
+        pids+=($!)
+      done
+      # All four are on the domain (discovered by an observer) before the orchestrator starts.
+      deadline=$((SECONDS + 15))
+      until "$bin/kneecosim" topics --domain "$domain" --wait 0.3 2>/dev/null |
+        grep -Eq "^participants on domain $domain \(([4-9]|[1-9][0-9])\)"; do
+        ((SECONDS >= deadline)) && fail "round $i: the four participants were not discovered"
+      done
+      "$bin/kneecosim-orchestrator" "$scenarios/paper.toml" --set cosim.t_end=1 --no-plots \
+        --out "$round/run" --domain "$domain" >"$round/orchestrator.log" 2>&1 &
+      orchestrator=$!
+      pids+=("$orchestrator")
+      wait_for "$orchestrator" 20
+      status=$?
+      [[ $status -eq 1 ]] ||
+        fail "round $i: the orchestrator exited with $status: the run went ahead with one of two left legs"
+      grep -q "two left_leg participants for run" "$round/orchestrator.log" ||
+        fail "round $i: the message does not name the duplicate: $(cat "$round/orchestrator.log")"
+      for pid in "${round_pids[@]}"; do
+        wait_for "$pid" 20
+        status=$?
+        [[ $status -eq 1 ]] || fail "round $i: participant $pid exited with $status, expected 1"
+      done
+    done
+    echo "ok: $count rounds, every one refused: $(grep -ho 'two left_leg participants.*' "$work"/round-1/orchestrator.log | head -1)"
     ;;
 
   identity)

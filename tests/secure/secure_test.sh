@@ -280,8 +280,9 @@ EOF
     # The watch commands take --security and authenticate with the observer certificate that
     # `security init` wrote: they read a secured run; without it the same command reads nothing.
     scenario="$scenarios/pedaling.toml"
+    # Paced (5x real time: 12 s): unpaced, waveform iteration is through in about 2 s.
     short=(--set cosim.t_end=60)
-    run_dds secured --security "$keys" "${secure_join[@]}" &
+    run_dds secured --security "$keys" "${secure_join[@]}" --pace 5 &
     run=$!
     pids+=($!)
     wait_for_text "$work/secured.log" "all joined and matched" 70
@@ -289,7 +290,8 @@ EOF
       --timeout 30 >"$work/echo.out" 2>"$work/echo.log"
     status=$?
     [[ $status -eq 0 ]] || fail "echo --security exited with $status"
-    [[ $(grep -c '^run_id=.* step=[0-9]* theta_rad=' "$work/echo.out") -eq 3 ]] ||
+    # --count counts samples: three crank waveforms, one line per macro point.
+    (($(grep -c '^run_id=.* window=[0-9-]* iteration=[0-9]* .* step=[0-9]* theta_rad=' "$work/echo.out") >= 3)) ||
       fail "echo --security did not print 3 crank states: $(head -3 "$work/echo.out")"
     "$bin/kneecosim" hz kneecosim/left_leg/state --domain "$domain" --security "$keys" --count 1 \
       --timeout 30 >"$work/hz.out" 2>"$work/hz.log"
@@ -311,8 +313,9 @@ EOF
   watch_discovery_server)
     # A run that discovers through a Discovery Server is watched with --discovery-server.
     scenario="$scenarios/pedaling.toml"
+    # Paced (5x real time: 12 s): unpaced, waveform iteration is through in about 2 s.
     short=(--set cosim.t_end=60)
-    run_dds ds --discovery-server auto &
+    run_dds ds --discovery-server auto --pace 5 &
     run=$!
     pids+=($!)
     wait_for_text "$work/ds.log" "all joined and matched" 40
@@ -321,7 +324,8 @@ EOF
       --count 3 --timeout 30 >"$work/echo.out" 2>"$work/echo.log"
     status=$?
     [[ $status -eq 0 ]] || fail "echo --discovery-server exited with $status"
-    [[ $(grep -c '^run_id=.* step=[0-9]* theta_rad=' "$work/echo.out") -eq 3 ]] ||
+    # --count counts samples: three crank waveforms, one line per macro point.
+    (($(grep -c '^run_id=.* window=[0-9-]* iteration=[0-9]* .* step=[0-9]* theta_rad=' "$work/echo.out") >= 3)) ||
       fail "echo --discovery-server did not print 3 crank states: $(head -3 "$work/echo.out")"
     "$bin/kneecosim" topics --domain "$domain" --discovery-server "$server" --wait 2 \
       >"$work/topics.out" 2>"$work/topics.log" || fail "topics --discovery-server failed"

@@ -2,7 +2,10 @@
 
 #include <fmt/chrono.h>
 #include <fmt/format.h>
+#include <poll.h>
+#include <signal.h>
 #include <spawn.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -119,9 +122,114 @@ std::vector<TrajectoryRow> ReadTrajectory(const fs::path& csv) {
   return rows;
 }
 
-bool RunPlotScript(const PlotCommand& command) {
+namespace {
+
+std::string PlotScript() {
   const char* script_override = std::getenv("KNEECOSIM_PLOT_SCRIPT");
-  const std::string script = script_override != nullptr ? script_override : KNEECOSIM_PLOT_SCRIPT;
+  return script_override != nullptr ? script_override : KNEECOSIM_PLOT_SCRIPT;
+}
+
+}  // namespace
+
+PlotServer::PlotServer() {
+  int sockets[2] = {-1, -1};
+  if (socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, sockets) != 0) {
+    fmt::print(stderr, "kneecosim: plots skipped: socketpair: {}\n", std::strerror(errno));
+    return;
+  }
+  // The child's end becomes its fd 3 (dup2 clears close-on-exec there); stdout and stderr stay
+  // the user's, so matplotlib's warnings cannot garble the answers.
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_adddup2(&actions, sockets[1], 3);
+  std::vector<std::string> argv_strings = {KNEECOSIM_PYTHON, PlotScript(), "serve", "--fd", "3"};
+  std::vector<char*> argv;
+  for (std::string& argument : argv_strings) argv.push_back(argument.data());
+  argv.push_back(nullptr);
+  const int spawned = posix_spawn(&pid_, argv[0], &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  close(sockets[1]);
+  if (spawned != 0) {
+    fmt::print(stderr, "kneecosim: plots skipped: cannot start {}: {}\n", argv[0],
+               std::strerror(spawned));
+    close(sockets[0]);
+    pid_ = -1;
+    return;
+  }
+  socket_ = sockets[0];
+}
+
+PlotServer::~PlotServer() { Stop(); }
+
+void PlotServer::Stop() {
+  if (socket_ >= 0) close(socket_);
+  socket_ = -1;
+  if (pid_ > 0) {
+    // Every figure it answered is complete (renamed into place); anything else is not wanted.
+    kill(pid_, SIGTERM);
+    int status = 0;
+    while (waitpid(pid_, &status, 0) < 0 && errno == EINTR) {
+    }
+  }
+  pid_ = -1;
+}
+
+bool PlotServer::Draw(const PlotCommand& command) {
+  std::lock_guard lock(mutex_);
+  if (socket_ < 0) return false;
+  const std::string request = nlohmann::json(command.arguments).dump() + "\n";
+  std::size_t sent = 0;
+  while (sent < request.size()) {
+    const ssize_t n = send(socket_, request.data() + sent, request.size() - sent, MSG_NOSIGNAL);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      fmt::print(stderr, "kneecosim: plots skipped: the plotting process is gone ({})\n",
+                 std::strerror(errno));
+      Stop();
+      return false;
+    }
+    sent += static_cast<std::size_t>(n);
+  }
+  const auto deadline =
+      std::chrono::steady_clock::now() + std::chrono::milliseconds(kDrawTimeoutMs);
+  while (received_.find('\n') == std::string::npos) {
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+        deadline - std::chrono::steady_clock::now());
+    pollfd waiting{socket_, POLLIN, 0};
+    const int ready = left.count() > 0 ? poll(&waiting, 1, static_cast<int>(left.count())) : 0;
+    if (ready < 0 && errno == EINTR) continue;
+    if (ready == 0) {
+      fmt::print(stderr,
+                 "kneecosim: plotting {} took more than {} s: plotting process killed; the run's "
+                 "data are complete\n",
+                 command.arguments.empty() ? "" : command.arguments[0], kDrawTimeoutMs / 1000);
+      Stop();
+      return false;
+    }
+    char buffer[256];
+    const ssize_t n = ready > 0 ? recv(socket_, buffer, sizeof(buffer), 0) : -1;
+    if (n <= 0) {
+      fmt::print(stderr,
+                 "kneecosim: plotting failed (the plotting process {} ended); the run's "
+                 "data are complete\n",
+                 PlotScript());
+      Stop();
+      return false;
+    }
+    received_.append(buffer, static_cast<std::size_t>(n));
+  }
+  const std::string answer = received_.substr(0, received_.find('\n'));
+  received_.erase(0, answer.size() + 1);
+  if (answer != "ok") {
+    fmt::print(stderr, "kneecosim: plotting failed ({} {}); the run's data are complete\n",
+               PlotScript(), command.arguments.empty() ? "" : command.arguments[0]);
+    return false;
+  }
+  return true;
+}
+
+bool RunPlotScript(const PlotCommand& command) {
+  const std::string script = PlotScript();
   std::vector<std::string> argv_strings = {KNEECOSIM_PYTHON, script};
   argv_strings.insert(argv_strings.end(), command.arguments.begin(), command.arguments.end());
   std::vector<char*> argv;

@@ -4,9 +4,12 @@
 /// over an earlier run: the folder is created exclusively, files are written under a temporary
 /// name and renamed once complete, so a crash never leaves a truncated file looking complete.
 
+#include <sys/types.h>
+
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -48,9 +51,37 @@ std::vector<TrajectoryRow> ReadTrajectory(const std::filesystem::path& csv);
 struct PlotCommand {
   std::vector<std::string> arguments;  ///< after `python3 kneecosim_plot.py`
 };
-/// Runs the plot script; returns false (after printing why) if it failed: a plot is never worth
-/// losing a run for.
+/// Runs the plot script once; returns false (after printing why) if it failed: a plot is never
+/// worth losing a run for.
 bool RunPlotScript(const PlotCommand& command);
+
+/// One plotting process (`python3 kneecosim_plot.py serve --fd 3`) for every figure of a run or
+/// a sweep. It is started before the stepping, so Python and matplotlib load while the run steps;
+/// Draw() sends one command (a JSON array of arguments, one line, over a socket) and waits for
+/// its answer. Thread-safe: draws are serialised.
+class PlotServer {
+ public:
+  /// How long one figure may take before the plotting process is killed.
+  static constexpr int kDrawTimeoutMs = 120'000;
+
+  /// Starts the process; if that fails, every Draw() returns false (the reason said once).
+  PlotServer();
+  /// Closes the socket and ends and reaps the process (every answered figure is complete).
+  ~PlotServer();
+  PlotServer(const PlotServer&) = delete;
+  PlotServer& operator=(const PlotServer&) = delete;
+
+  /// Draws one figure; false (after printing why) if it failed.
+  bool Draw(const PlotCommand& command);
+
+ private:
+  void Stop();
+
+  std::mutex mutex_;
+  pid_t pid_ = -1;
+  int socket_ = -1;
+  std::string received_;
+};
 
 /// Host name of this machine.
 std::string HostName();

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <map>
+#include <memory>
 
 #include "config/scenario_loader.h"
 #include "model/errors.h"
@@ -88,6 +89,13 @@ RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
   const Scenario& scenario = description.scenario;
   RecordedRun result;
   const auto started = std::chrono::steady_clock::now();
+  // Started first: Python and matplotlib load while the run steps.
+  std::unique_ptr<PlotServer> own_plot_server;
+  PlotServer* plot_server = description.plot_server;
+  if (description.make_plots && plot_server == nullptr) {
+    own_plot_server = std::make_unique<PlotServer>();
+    plot_server = own_plot_server.get();
+  }
   nlohmann::ordered_json json;
   json["kneecosim_version"] = KNEECOSIM_VERSION;
   json["scenario"] = scenario.name;
@@ -111,7 +119,7 @@ RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
   };
   ProgressLine progress_line(scenario.name, scenario.StepCount(), scenario.cosim.step_s);
   const ProgressCallback progress = [&](const Progress& p) {
-    progress_line.Update(p.steps_done, p.window, p.iteration);
+    if (description.show_progress) progress_line.Update(p.steps_done, p.window, p.iteration);
   };
 
   nlohmann::ordered_json participants = LocalParticipants();
@@ -127,11 +135,9 @@ RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
     result.error = error.what();
     result.trajectory = writer.Abandon();
   }
-  const std::chrono::duration<double> wall = std::chrono::steady_clock::now() - started;
-
   json["steps"] = result.completed ? result.stats.steps : writer.rows() > 0 ? writer.rows() - 1 : 0;
   json["rows"] = writer.rows();
-  json["wall_time_s"] = wall.count();
+  json["wall_time_s"] = 0.0;  // set once the plots are drawn
   json["loop_wall_time_s"] = result.stats.loop_wall_time_s;
   json["steps_per_second"] = result.stats.StepsPerSecond();
   json["participants"] = participants;
@@ -157,8 +163,11 @@ RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
     if (scenario.crank.cleat_stiffness != 0.0 || scenario.crank.cleat_damping != 0.0) {
       plot.arguments.push_back("--crank");
     }
-    if (RunPlotScript(plot)) json["plots"] = {"trajectory.png"};
+    if (plot_server->Draw(plot)) json["plots"] = {"trajectory.png"};
   }
+  // The whole run as its user waits for it, plots included (loop_wall_time_s: the stepping).
+  const std::chrono::duration<double> wall = std::chrono::steady_clock::now() - started;
+  json["wall_time_s"] = wall.count();
   WriteRunJson(folder, json);
 
   if (!description.quiet) {

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "orchestrator/output.h"
 #include "runtime/lockstep.h"
 #include "runtime/scenario.h"
 
@@ -21,7 +22,11 @@ struct RunDescription {
   std::string transport = "inproc";  ///< inproc | dds
   std::string run_id;
   bool make_plots = true;
-  bool quiet = false;  ///< no summary on stdout
+  bool quiet = false;         ///< no summary on stdout
+  bool show_progress = true;  ///< the progress line on stderr (on a terminal)
+  /// Draws the plots; null: RecordRun starts its own before stepping (Python and matplotlib load
+  /// while the run steps).
+  PlotServer* plot_server = nullptr;
 };
 
 /// Does the stepping: sends every row to the sink, reports progress, and fills `participants`

@@ -21,6 +21,12 @@ sweep --out PNG --figure {fig6,fig7,fig8} --key KEY --run VALUE=CSVPATH
     knees; fig7 (inertia J) and fig8 (friction a) are 1x2 grids of the angular
     velocity q'(t) of the left and the right knee, as in the paper's Figs. 7-8.
 
+serve --fd FD
+    Draws figures on request (kneecosim starts one such process per run or
+    sweep, before the stepping, so that Python and matplotlib load meanwhile):
+    each line read from the socket FD is a JSON array of the arguments of one
+    of the other subcommands, answered by a line ``ok`` or ``failed``.
+
 analytic --dir DIR
     The closed-form muscle excitation fields.  Reads kink.csv, soliton.csv and
     kink_soliton.csv from DIR (header ``t,x,value``, long format, rows in any
@@ -50,9 +56,14 @@ a subcommand are read and checked before the first plot is drawn.
 
 import argparse
 import csv
+import io
+import json
 import os
+import socket
 import sys
 import tempfile
+import traceback
+import warnings
 
 import matplotlib
 
@@ -156,7 +167,13 @@ def read_columns(path, required):
     Columns are looked up by name in the header; every data row must have as many
     fields as the header and every required field must be a number.  Blank lines
     are skipped.  Raises InputError on any problem.
+
+    A well-formed file (kneecosim's own) is read by numpy in one go; anything else
+    falls back to the row-by-row reader, which names the bad line.
     """
+    fast = read_columns_fast(path, required)
+    if fast is not None:
+        return fast
     try:
         with open(path, newline="") as stream:
             rows = list(csv.reader(stream))
@@ -189,6 +206,23 @@ def read_columns(path, required):
             except ValueError:
                 raise InputError(path, f"line {line}: {name} is not a number: {row[column]!r}") from None
     return values
+
+
+def read_columns_fast(path, required):
+    """numpy's reader for a well-formed CSV: {column: array}, or None to fall back."""
+    try:
+        with open(path, newline="") as stream:
+            header = [name.strip() for name in stream.readline().rstrip("\r\n").split(",")]
+            if any(name not in header for name in required):
+                return None
+            with warnings.catch_warnings():  # "input contained no data": the fallback says it
+                warnings.simplefilter("ignore")
+                table = np.loadtxt(stream, delimiter=",", ndmin=2)
+    except (OSError, ValueError, UnicodeDecodeError):
+        return None
+    if table.shape[0] == 0 or table.shape[1] != len(header):
+        return None
+    return {name: np.ascontiguousarray(table[:, header.index(name)]) for name in required}
 
 
 def read_trajectory(path):
@@ -259,7 +293,8 @@ def save_png(figure, path):
         raise InputError(path, f"cannot write in {folder}: {error.strerror or error}") from None
     try:
         with os.fdopen(descriptor, "wb") as stream:
-            figure.savefig(stream, format="png", dpi=DPI)
+            # zlib level 1: a fifth of the encoding time for PNGs about 20 % larger.
+            figure.savefig(stream, format="png", dpi=DPI, pil_kwargs={"compress_level": 1})
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(temporary, 0o666 & ~umask)  # mkstemp makes the file 0600
@@ -272,9 +307,19 @@ def save_png(figure, path):
         raise
 
 
-def new_figure(rows, columns, width_per_column=6.0, height_per_row=3.6):
-    """A figure with a rows x columns grid of axes sharing the t axis."""
-    figure = Figure(figsize=(width_per_column * columns, height_per_row * rows), layout="constrained")
+def new_figure(rows, columns, width_per_column=6.0, height_per_row=3.6, legend_width=0.0):
+    """A figure with a rows x columns grid of axes sharing the t axis.
+
+    The margins are fixed (in inches; `legend_width` more on the right for a
+    legend beside the panels) rather than found by matplotlib's constrained
+    layout, which costs more than drawing the figure itself.
+    """
+    width = width_per_column * columns + legend_width
+    height = height_per_row * rows
+    figure = Figure(figsize=(width, height))
+    figure.subplots_adjust(left=0.85 / width, right=1.0 - (0.2 + legend_width) / width,
+                           bottom=0.6 / height, top=1.0 - 0.75 / height,
+                           wspace=0.9 / width_per_column, hspace=0.75 / height_per_row)
     axes = figure.subplots(rows, columns, sharex=True, squeeze=False)
     for ax in axes.flat:
         ax.grid(True, alpha=0.3)
@@ -315,7 +360,8 @@ def command_sweep(args):
     runs = parse_runs(args.run)
     loaded = [(value, read_trajectory(path)) for value, path in runs]
     panels = KNEE_PANELS[args.figure]
-    figure, axes = new_figure(*SWEEP_GRID[args.figure])
+    legend_columns = 2 if len(loaded) > 14 else 1
+    figure, axes = new_figure(*SWEEP_GRID[args.figure], legend_width=1.4 * legend_columns)
     colormap = colormaps["viridis"]
     # Stop short of viridis' pale yellow end, which is hard to see on white.
     shades = np.linspace(0.0, 0.9, len(loaded)) if len(loaded) > 1 else [0.0]
@@ -327,7 +373,7 @@ def command_sweep(args):
         label_axes(ax, title, ylabel)
     # One legend for the whole figure, beside the top-right panel.
     axes[0, -1].legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0,
-                       ncol=2 if len(loaded) > 14 else 1, fontsize="small")
+                       ncol=legend_columns, fontsize="small")
     title = args.title if args.title is not None else SWEEP_DEFAULT_TITLE[args.figure].format(key=args.key)
     figure.suptitle(title)
     save_png(figure, args.out)
@@ -359,6 +405,42 @@ def command_analytic(args):
     grids = [read_grid(os.path.join(args.dir, name)) for name, *_ in ANALYTIC_FIGURES]
     for (t, x, field), (_, png, title, left, right) in zip(grids, ANALYTIC_FIGURES):
         save_png(surface_figure(t, x, field, title, left, right), os.path.join(args.dir, png))
+
+
+def warm_up():
+    """Draws a small throw-away figure: loads the fonts, mathtext and the PNG encoder."""
+    figure, axes = new_figure(1, 1, 2.0, 1.5)
+    axes[0, 0].plot([0.0, 1.0], [0.0, 1.0])
+    label_axes(axes[0, 0], LEFT_TITLE, VELOCITY_LABEL + ANGLE_LABEL + r"$\theta\omega$")
+    figure.suptitle("warm-up")
+    figure.savefig(io.BytesIO(), format="png", dpi=DPI, pil_kwargs={"compress_level": 1})
+
+
+def command_serve(args):
+    """Draws figures on request, so that one process (started before a run steps) draws them all.
+
+    Reads requests from the socket on file descriptor --fd, one per line: a JSON
+    array of the arguments of one other subcommand.  Answers each with one line,
+    ``ok`` or ``failed`` (the reason on stderr, as the subcommand gives it).  Ends
+    at the end of its input.
+    """
+    connection = socket.socket(fileno=args.fd)
+    warm_up()  # while the run steps, before the first request arrives
+    for line in connection.makefile("rb"):
+        try:
+            arguments = json.loads(line)
+            if not isinstance(arguments, list) or arguments[:1] == ["serve"]:
+                raise ValueError(f"not a plot command: {line!r}")
+            status = main([str(argument) for argument in arguments])
+        except SystemExit as exit_request:  # argparse's errors
+            status = exit_request.code if isinstance(exit_request.code, int) else 2
+        except Exception:  # noqa: BLE001  (any failure is one failed figure, not the server's end)
+            traceback.print_exc()
+            status = 1
+        try:
+            connection.sendall(b"ok\n" if status == 0 else b"failed\n")
+        except OSError:
+            return  # kneecosim is gone: nobody wants the next figure
 
 
 # -------------------------------------------------------------------------- main
@@ -409,6 +491,14 @@ def build_parser():
                     "surfaces over t and x.")
     analytic.add_argument("--dir", required=True, metavar="DIR", help="folder with the three CSV grids")
     analytic.set_defaults(handler=command_analytic)
+
+    serve = commands.add_parser(
+        "serve", help="draw figures on request (kneecosim starts one per run or sweep)",
+        description="Read requests, one per line, from the socket on file descriptor FD: a JSON "
+                    "array of the arguments of one of the other subcommands; answer each with a "
+                    "line 'ok' or 'failed'. Ends at the end of the input.")
+    serve.add_argument("--fd", required=True, type=int, metavar="FD", help="the socket's file descriptor")
+    serve.set_defaults(handler=command_serve)
     return parser
 
 

@@ -5,9 +5,11 @@
 #include <fmt/format.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "app/analytic_figures.h"
@@ -29,6 +31,8 @@ using namespace kneecosim;
 
 namespace {
 
+int DefaultJobs() { return std::max(1, static_cast<int>(std::thread::hardware_concurrency())); }
+
 struct RunOptions {
   std::string scenario_file;
   std::vector<std::string> overrides;
@@ -43,6 +47,7 @@ struct RunOptions {
   double pace = 0.0;  ///< simulated seconds per wall second; 0: as fast as it goes
   std::string security_dir;
   std::string discovery_server;  ///< HOST:PORT, or "auto"
+  int jobs = DefaultJobs();      ///< sweep points run at the same time
 };
 
 int Run(const RunOptions& options) {
@@ -82,13 +87,13 @@ int Run(const RunOptions& options) {
   description.mode = options.mode;
   description.transport = options.mode == "monolithic" ? "none" : options.transport;
   description.make_plots = !options.no_plots;
-  const auto make_stepper = [&](const Scenario& point) {
+  const auto make_stepper = [&](const Scenario& point, std::size_t point_index) {
     if (options.mode == "monolithic") return MonolithicStepper(point);
-    if (dds) return LocalDdsStepper(point, dds_options, kDefaultGrantLead);
+    if (dds) return LocalDdsStepper(point, dds_options, kDefaultGrantLead, point_index);
     return InProcessStepper(point, options.pace);
   };
   const fs::path folder = CreateOutputFolder(options.out, scenario.name);
-  if (scenario.sweep) return RunSweep(description, folder, make_stepper) ? 0 : 1;
+  if (scenario.sweep) return RunSweep(description, folder, make_stepper, options.jobs) ? 0 : 1;
   if (dds) {
     // Four processes: the orchestrator records into `folder`, the participants join it.
     DdsLaunch launch;
@@ -102,7 +107,7 @@ int Run(const RunOptions& options) {
     if (fs::is_empty(folder, ignored)) fs::remove(folder, ignored);  // the run never started
     return status;
   }
-  return RecordRun(description, folder, make_stepper(scenario)).completed ? 0 : 1;
+  return RecordRun(description, folder, make_stepper(scenario, 0)).completed ? 0 : 1;
 }
 
 }  // namespace
@@ -148,6 +153,10 @@ int main(int argc, char** argv) {
                   "At most this many simulated seconds per wall second (1: real time), e.g. to "
                   "watch a run; the bytes do not change. Default: as fast as it goes")
       ->check(CLI::PositiveNumber);
+  run->add_option("--jobs", run_options.jobs,
+                  "Sweep points run at the same time (default: the number of cores, here " +
+                      std::to_string(DefaultJobs()) + "); the outputs are the same for every N")
+      ->check(CLI::Range(1, 1024));
   run->add_option("--security", run_options.security_dir,
                   "DDS Security folder from `kneecosim security init DIR`: every process "
                   "authenticates with its role's certificate; topics access-controlled, encrypted");

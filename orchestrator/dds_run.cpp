@@ -55,12 +55,13 @@ Stepper DdsStepper(DdsOrchestrator& orchestrator, std::vector<JoinedParticipant>
 }
 
 Stepper LocalDdsStepper(const Scenario& scenario, const DdsOptions& options,
-                        std::int64_t grant_lead) {
-  return [scenario, options, grant_lead](const RowSink& sink, const ProgressCallback& progress,
-                                         nlohmann::ordered_json& participants_json,
-                                         nlohmann::ordered_json& extra) {
+                        std::int64_t grant_lead, std::size_t point_index) {
+  return [scenario, options, grant_lead, point_index](
+             const RowSink& sink, const ProgressCallback& progress,
+             nlohmann::ordered_json& participants_json, nlohmann::ordered_json& extra) {
     DdsOptions point_options = options;
-    point_options.run_id = MakeRunId();
+    const std::string suffix = fmt::format("-p{}", point_index);
+    point_options.run_id = MakeRunId().substr(0, kMaxRunIdLength - suffix.size()) + suffix;
     extra["run_id"] = point_options.run_id;
     ChildProcesses children;
     for (const Role role : kAllRoles) {

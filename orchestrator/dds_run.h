@@ -21,9 +21,10 @@ Stepper DdsStepper(DdsOrchestrator& orchestrator, std::vector<JoinedParticipant>
                    const DdsOptions& options, std::int64_t grant_lead);
 
 /// Stepper for one point of a sweep run by `kneecosim run --transport dds`: this process is the
-/// orchestrator (with a fresh run id per point) and spawns the three participant executables
-/// found next to it, reaping them before it returns.
+/// orchestrator (with a fresh run id per point, ending in -p<point_index>, so that points run at
+/// the same time never share one) and spawns the three participant executables found next to
+/// it, reaping them before it returns.
 Stepper LocalDdsStepper(const Scenario& scenario, const DdsOptions& options,
-                        std::int64_t grant_lead);
+                        std::int64_t grant_lead, std::size_t point_index);
 
 }  // namespace kneecosim

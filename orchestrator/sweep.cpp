@@ -2,8 +2,14 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
+#include <memory>
+#include <mutex>
+#include <thread>
 
 #include "config/scenario_loader.h"
 #include "orchestrator/output.h"
@@ -24,24 +30,64 @@ ForceVelocityVerdict CheckForceVelocity(const std::vector<PeakVelocity>& points)
 }
 
 bool RunSweep(const RunDescription& description, const fs::path& folder,
-              const std::function<Stepper(const Scenario&)>& make_stepper) {
+              const PointStepperFactory& make_stepper, int jobs) {
   const Sweep& sweep = *description.scenario.sweep;
   const std::string short_key = sweep.key.substr(sweep.key.find('.') + 1);
+  const std::size_t count = sweep.values.size();
+  // One plotting process for every figure of the sweep, loading while the points step.
+  std::unique_ptr<PlotServer> plot_server;
+  if (description.make_plots) plot_server = std::make_unique<PlotServer>();
+
+  std::vector<RunDescription> point_descriptions(count, description);
+  std::vector<fs::path> point_folders(count);
+  std::vector<Stepper> steppers(count);
+  for (std::size_t i = 0; i < count; ++i) {
+    RunDescription& point = point_descriptions[i];
+    point.scenario = SweepPoint(description.scenario, i);
+    point.quiet = true;
+    point.show_progress = jobs <= 1;  // progress lines of concurrent points would garble
+    point.plot_server = plot_server.get();
+    point_folders[i] = folder / fmt::format("{}_{}", short_key, sweep.values[i]);
+    fs::create_directory(point_folders[i]);
+    steppers[i] = make_stepper(point.scenario, i);
+  }
+
+  // Up to `jobs` points at a time; each point owns its participants, solvers and output folder,
+  // so the order in which they run cannot change a byte. Results are read in sweep order below.
+  std::vector<RecordedRun> runs(count);
+  std::mutex print_mutex;
+  std::atomic<std::size_t> next{0};
+  const auto work = [&] {
+    for (std::size_t i = next++; i < count; i = next++) {
+      {
+        std::lock_guard lock(print_mutex);
+        fmt::print("[{}/{}] {} = {} -> {}\n", i + 1, count, sweep.key, sweep.values[i],
+                   point_folders[i].string());
+        std::fflush(stdout);
+      }
+      try {
+        runs[i] = RecordRun(point_descriptions[i], point_folders[i], steppers[i]);
+      } catch (const std::exception& error) {  // e.g. the folder cannot be written
+        runs[i].error = error.what();
+      }
+    }
+  };
+  const std::size_t threads = std::min<std::size_t>(std::max(jobs, 1), count);
+  if (threads <= 1) {
+    work();
+  } else {
+    std::vector<std::jthread> workers;
+    for (std::size_t t = 0; t < threads; ++t) workers.emplace_back(work);
+  }
+
   std::vector<PeakVelocity> peaks;
   std::vector<std::string> plot_runs;
   bool all_completed = true;
   nlohmann::ordered_json points = nlohmann::ordered_json::array();
-  for (std::size_t i = 0; i < sweep.values.size(); ++i) {
-    RunDescription point = description;
-    point.scenario = SweepPoint(description.scenario, i);
-    point.quiet = true;
-    const fs::path point_folder = folder / fmt::format("{}_{}", short_key, sweep.values[i]);
-    fs::create_directory(point_folder);
-    fmt::print("[{}/{}] {} = {} -> {}\n", i + 1, sweep.values.size(), sweep.key, sweep.values[i],
-               point_folder.string());
-    const RecordedRun run = RecordRun(point, point_folder, make_stepper(point.scenario));
+  for (std::size_t i = 0; i < count; ++i) {
+    const RecordedRun& run = runs[i];
     points.push_back({{"value", sweep.values[i]},
-                      {"folder", point_folder.filename().string()},
+                      {"folder", point_folders[i].filename().string()},
                       {"status", run.completed ? "completed" : "aborted"},
                       {"trajectory_sha256", run.trajectory_sha256}});
     if (!run.completed) {
@@ -104,7 +150,7 @@ bool RunSweep(const RunDescription& description, const fs::path& folder,
                       fmt::format("{}: sweep of {} ({})", description.scenario.name, sweep.key,
                                   description.mode)};
     plot.arguments.insert(plot.arguments.end(), plot_runs.begin(), plot_runs.end());
-    if (RunPlotScript(plot)) {
+    if (plot_server->Draw(plot)) {
       json["plots"] = {figure + "_overlay.png"};
       fmt::print("plot: {}\n", (folder / (figure + "_overlay.png")).string());
     }

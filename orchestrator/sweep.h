@@ -28,10 +28,15 @@ struct ForceVelocityVerdict {
 };
 ForceVelocityVerdict CheckForceVelocity(const std::vector<PeakVelocity>& points);
 
+/// Makes the Stepper of sweep point `point_index` (0-based, in the order of sweep.values).
+using PointStepperFactory = std::function<Stepper(const Scenario& point, std::size_t point_index)>;
+
 /// Runs every point of `sweep` (scenario.sweep set) into folder/<key>_<value>, then the overlay
-/// plot and the force-velocity table (force_velocity.csv, printed). Returns false if a point
-/// failed.
+/// plot and the force-velocity table (force_velocity.csv, printed). Up to `jobs` points run at
+/// the same time, each in its own thread with its own participants (no state is shared between
+/// points), so every output is byte-identical to a serial sweep (jobs = 1). Returns false if a
+/// point failed.
 bool RunSweep(const RunDescription& description, const std::filesystem::path& folder,
-              const std::function<Stepper(const Scenario&)>& make_stepper);
+              const PointStepperFactory& make_stepper, int jobs);
 
 }  // namespace kneecosim

@@ -79,6 +79,7 @@ bad_case rtol "cosim.rtol" "$src/scenarios/paper.toml" --set cosim.rtol=0
 bad_case nonfinite "not finite" "$src/scenarios/paper.toml" --set model.x=inf
 bad_case kinematics "cosine" "$src/scenarios/paper.toml" --set crank.kinematics=oval
 bad_case bad_mode "--mode" "$src/scenarios/paper.toml" --mode fast
+bad_case bad_jobs "--jobs" "$src/scenarios/sweep_fig8_a.toml" --jobs 0
 
 # A numerical fault aborts the run: exit 1, the reason names role and step, partial data kept.
 set +e
@@ -95,11 +96,19 @@ check "run.json gives the reason" grep -q '"reason": "left_leg: CVode failed' fa
 # The monolithic reference and a sweep with its force-velocity table.
 "$bin" run "$src/scenarios/pedaling.toml" --mode monolithic --out mono --no-plots > /dev/null
 check "monolithic run.json" grep -q '"mode": "monolithic"' mono/run.json
-"$bin" run "$src/scenarios/sweep_fig8_a.toml" --transport inproc --out sweep --set cosim.t_end=2 --set cosim.step=0.002 > sweep.log
+"$bin" run "$src/scenarios/sweep_fig8_a.toml" --transport inproc --out sweep --jobs 2 --set cosim.t_end=2 --set cosim.step=0.002 > sweep.log
 check "sweep has one folder per value" test "$(ls -d sweep/a_* | wc -l)" -eq 4
 check "sweep table" test "$(wc -l < sweep/force_velocity.csv)" -eq 5
 check "sweep verdict printed" grep -q "falls monotonically\|does NOT fall" sweep.log
 check "sweep overlay plot" test -s sweep/fig8_overlay.png
+check "sweep point plots" test "$(ls sweep/a_*/trajectory.png | wc -l)" -eq 4
+# --jobs 2 (points at the same time) gives the bytes of a serial sweep, point by point.
+"$bin" run "$src/scenarios/sweep_fig8_a.toml" --transport inproc --out sweep_serial --jobs 1 --no-plots --set cosim.t_end=2 --set cosim.step=0.002 > /dev/null
+for point in sweep/a_*; do
+  check "--jobs 2 = --jobs 1: $point/trajectory.csv" cmp -s "$point/trajectory.csv" "sweep_serial/${point#sweep/}/trajectory.csv"
+done
+check "--jobs 2 = --jobs 1: force_velocity.csv" cmp -s sweep/force_velocity.csv sweep_serial/force_velocity.csv
+check "sweep run.json lists the points in order" test "$(grep -o '"folder": "a_[0-9]*"' sweep/run.json | tr -d '\n')" = '"folder": "a_1""folder": "a_2""folder": "a_5""folder": "a_10"'
 
 # Analytic figures and help texts.
 "$bin" figures --out figs --points 40 > /dev/null

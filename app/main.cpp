@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "app/analytic_figures.h"
+#include "app/animate_command.h"
 #include "app/inspect_commands.h"
 #include "app/security_command.h"
 #include "config/scenario_loader.h"
@@ -121,6 +122,8 @@ int main(int argc, char** argv) {
   AddSecurityCommand(app, security_action);
   std::function<int()> inspect_action;
   AddInspectCommands(app, inspect_action);
+  std::function<int()> animate_action;
+  AddAnimateCommand(app, animate_action);
 
   RunOptions run_options;
   CLI::App* run =
@@ -187,6 +190,7 @@ int main(int argc, char** argv) {
   try {
     if (security_action) return security_action();
     if (inspect_action) return inspect_action();
+    if (animate_action) return animate_action();
     if (run->parsed()) return Run(run_options);
     if (figures->parsed()) {
       const fs::path folder = CreateOutputFolder(figures_out, "figures");

@@ -18,6 +18,11 @@ add_test(NAME cli_inproc
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/cli_test.sh $<TARGET_FILE:kneecosim> ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli_inproc PROPERTIES LABELS integration TIMEOUT 180)
 
+# `kneecosim animate`: video length and frame count (ffprobe), bad input.
+add_test(NAME animate
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/animate_test.sh $<TARGET_FILE:kneecosim> ${PROJECT_SOURCE_DIR})
+set_tests_properties(animate PROPERTIES LABELS integration TIMEOUT 180)
+
 add_test(NAME plot_script
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/plot_script_test.sh ${PROJECT_SOURCE_DIR}/tools/kneecosim_plot.py)
 set_tests_properties(plot_script PROPERTIES LABELS unit TIMEOUT 120)

@@ -21,6 +21,13 @@ sweep --out PNG --figure {fig6,fig7,fig8} --key KEY --run VALUE=CSVPATH
     knees; fig7 (inertia J) and fig8 (friction a) are 1x2 grids of the angular
     velocity q'(t) of the left and the right knee, as in the paper's Figs. 7-8.
 
+animate --csv PATH --run-json PATH --out FILE --format {mp4,gif}
+    The stick-figure animation of a finished run at real time (frame i shows
+    t = i / fps; mp4 30 fps, gif 20 fps), knee angles and crank angle written
+    on each frame; the planar leg geometry when run.json's crank.kinematics is
+    "planar", a schematic for the cosine map.  Encoded by ffmpeg through
+    matplotlib's FFMpegWriter into a temporary file renamed once complete.
+
 serve --fd FD
     Draws figures on request (kneecosim starts one such process per run or
     sweep, before the stepping, so that Python and matplotlib load meanwhile):
@@ -68,6 +75,8 @@ import warnings
 import matplotlib
 
 matplotlib.use("Agg")
+
+import matplotlib.patches  # noqa: E402
 
 from matplotlib import colormaps  # noqa: E402  (after the backend is chosen)
 from matplotlib.figure import Figure  # noqa: E402
@@ -443,6 +452,178 @@ def command_serve(args):
             return  # kneecosim is gone: nobody wants the next figure
 
 
+# ---------------------------------------------------------------------- animation
+
+ANIMATION_FPS = {"mp4": 30, "gif": 20}  # gif: 20 fps is a whole 5 cs frame delay
+ANIMATION_SIZE_IN = {"mp4": (6.4, 4.8), "gif": (4.8, 3.6)}  # at 100 dpi: 640x480, 480x360
+ANIMATION_DPI = 100
+LEG_COLOURS = {"left": "tab:blue", "right": "tab:red"}
+
+
+def read_run_parameters(path):
+    """The resolved scenario parameters of a run: run.json's "parameters" (crank and cosim)."""
+    try:
+        with open(path) as stream:
+            record = json.load(stream)
+    except OSError as error:
+        raise InputError(path, error.strerror or str(error)) from None
+    except ValueError as error:
+        raise InputError(path, f"not a JSON file ({error})") from None
+    crank = record.get("parameters", {}).get("crank") if isinstance(record, dict) else None
+    if not isinstance(crank, dict):
+        raise InputError(path, "no parameters.crank: not the run.json of a kneecosim run")
+    names = ("radius", "thigh", "shank", "hip_x", "hip_y", "q0", "amplitude")
+    if crank.get("kinematics") not in ("cosine", "planar") or not all(
+            isinstance(crank.get(name), (int, float)) for name in names):
+        raise InputError(path, "parameters.crank lacks kinematics or the leg geometry "
+                               "(radius, thigh, shank, hip_x, hip_y, q0, amplitude)")
+    return record.get("scenario", "run"), crank
+
+
+def rotate(vector, angle):
+    """`vector` (2,) rotated counterclockwise by `angle` (rad)."""
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([c * vector[0] - s * vector[1], s * vector[0] + c * vector[1]])
+
+
+SCHEMATIC_HIP_X = {"left": -0.85, "right": 0.35}  # cosine map: the legs side by side
+
+
+def leg_points(crank, side, theta, q):
+    """Hip, knee and foot ((x, y), m) of one leg with knee flexion q, and its pedal.
+
+    Crank centre at the origin, x forward, y up; the leg's pedal is at phase
+    theta (left) or theta + pi (right).  planar: the thigh points where the
+    two-link leg reaching the pedal puts it (law of cosines, knee forward of the
+    hip-pedal line); the shank leaves the knee at the knee's own angle q
+    (flexion pi - gamma, gamma the interior angle), so the foot sits off the
+    pedal by the cleat's give.  cosine: a schematic (the map has no geometry):
+    the legs side by side, each thigh 60 degrees below horizontal, the shank
+    flexed by q.
+    """
+    phase = theta if side == "left" else theta + np.pi
+    pedal = crank["radius"] * np.array([np.cos(phase), np.sin(phase)])
+    thigh, shank = crank["thigh"], crank["shank"]
+    if crank["kinematics"] == "planar":
+        hip = np.array([crank["hip_x"], crank["hip_y"]])
+        to_pedal = pedal - hip
+        distance = float(np.hypot(*to_pedal))
+        cos_hip = np.clip((thigh ** 2 + distance ** 2 - shank ** 2) / (2 * thigh * distance), -1, 1)
+        thigh_direction = rotate(to_pedal / distance, np.arccos(cos_hip))  # knee forward (+x)
+    else:
+        hip = np.array([SCHEMATIC_HIP_X[side], crank["hip_y"]])
+        thigh_direction = np.array([np.cos(np.radians(-60.0)), np.sin(np.radians(-60.0))])
+    knee = hip + thigh * thigh_direction
+    # Straight leg (q = 0): the shank goes on along the thigh; flexion turns it back (clockwise).
+    foot = knee + shank * rotate(thigh_direction, -q)
+    return hip, knee, foot, pedal
+
+
+def reference_angle(crank, side, theta):
+    """q_ref, the knee angle the pedal asks for: q0 + A cos(phase), or planar pi - gamma."""
+    phase = theta if side == "left" else theta + np.pi
+    if crank["kinematics"] != "planar":
+        return crank["q0"] + crank["amplitude"] * np.cos(phase)
+    pedal = crank["radius"] * np.array([np.cos(phase), np.sin(phase)])
+    d2 = float(np.sum((pedal - np.array([crank["hip_x"], crank["hip_y"]])) ** 2))
+    thigh, shank = crank["thigh"], crank["shank"]
+    return np.pi - np.arccos(np.clip((thigh ** 2 + shank ** 2 - d2) / (2 * thigh * shank), -1, 1))
+
+
+def command_animate(args):
+    """Writes the stick-figure animation of a finished run at real time (ffmpeg encodes)."""
+    import matplotlib.animation as animation  # only here: the plots do not need it
+
+    name, crank = read_run_parameters(args.run_json)
+    data = read_trajectory(args.csv)
+    fmt = args.format
+    if not args.out.endswith("." + fmt):
+        raise InputError(args.out, f"--format {fmt} needs a file name ending in .{fmt}")
+    if os.path.exists(args.out):
+        raise InputError(args.out, "exists already; choose another --out")
+    if not animation.FFMpegWriter.isAvailable():
+        raise InputError("ffmpeg", "not found (Debian package ffmpeg)")
+    t = data["t"]
+    fps = ANIMATION_FPS[fmt]
+    frames = max(1, int(round(t[-1] * fps)))  # real time: frame i shows t = i / fps
+    step = t[1] - t[0] if len(t) > 1 else 1.0
+    rows = np.clip(np.rint(np.arange(frames) / fps / step).astype(int), 0, len(t) - 1)
+
+    planar = crank["kinematics"] == "planar"
+    figure = Figure(figsize=ANIMATION_SIZE_IN[fmt], dpi=ANIMATION_DPI)
+    figure.subplots_adjust(left=0.01, right=0.99, bottom=0.01, top=0.92)
+    ax = figure.add_subplot(1, 1, 1)
+    ax.set_aspect("equal")
+    ax.set_axis_off()
+    reach = crank["thigh"] + crank["shank"]
+    if planar:
+        ax.set_xlim(crank["hip_x"] - 0.45 * reach, crank["hip_x"] + 1.2 * reach)
+        ax.set_ylim(-crank["radius"] - 0.35 * reach, crank["hip_y"] + 0.3 * reach)
+    else:
+        ax.set_xlim(SCHEMATIC_HIP_X["left"] - 0.35 * reach, SCHEMATIC_HIP_X["right"] + 0.75 * reach)
+        ax.set_ylim(crank["hip_y"] - 1.15 * reach, crank["hip_y"] + 0.3 * reach)
+    figure.suptitle(f"{name}: " + ("planar two-link legs on the crank" if planar else
+                                   "cosine pedal map (schematic, not to scale)"),
+                    fontsize="medium")
+    ax.add_patch(matplotlib.patches.Circle((0, 0), crank["radius"], fill=False, color="0.5"))
+    crank_arm, = ax.plot([], [], color="0.2", linewidth=3, solid_capstyle="round")
+    legs, ghosts, cleats = {}, {}, {}
+    for side, colour in LEG_COLOURS.items():
+        # The leg the pedal asks for (q_ref), thin, behind the leg as it is (q).
+        ghosts[side], = ax.plot([], [], "-", color=colour, alpha=0.35, linewidth=1.5,
+                                label=None if side == "right" else "asked by the pedal")
+        legs[side], = ax.plot([], [], "o-", color=colour, linewidth=3, markersize=5,
+                              label=f"{side} knee")
+        cleats[side], = ax.plot([], [], ":", color=colour, linewidth=1.5)
+    ax.legend(loc="upper right", fontsize="small", frameon=False)
+    text = ax.text(0.01, 0.99, "", transform=ax.transAxes, fontsize="small", family="monospace",
+                   verticalalignment="top")
+
+    def draw(frame):
+        row = rows[frame]
+        theta = data["crank_theta"][row]
+        knees = {"left": data["left_q"][row], "right": data["right_q"][row]}
+        pedals = []
+        for side in LEG_COLOURS:
+            hip, knee, foot, pedal = leg_points(crank, side, theta, knees[side])
+            legs[side].set_data([hip[0], knee[0], foot[0]], [hip[1], knee[1], foot[1]])
+            if planar:  # the foot's offset from its pedal: the cleat's give
+                cleats[side].set_data([foot[0], pedal[0]], [foot[1], pedal[1]])
+            hip, knee, foot, _ = leg_points(crank, side, theta, reference_angle(crank, side, theta))
+            ghosts[side].set_data([hip[0], knee[0], foot[0]], [hip[1], knee[1], foot[1]])
+            pedals.append(pedal)
+        crank_arm.set_data([pedals[0][0], pedals[1][0]], [pedals[0][1], pedals[1][1]])
+        text.set_text(f"t = {frame / fps:5.2f} s\n"
+                      f"left knee  q = {knees['left']:+.3f} rad ({np.degrees(knees['left']):+6.1f} deg)\n"
+                      f"right knee q = {knees['right']:+.3f} rad ({np.degrees(knees['right']):+6.1f} deg)\n"
+                      f"crank theta = {np.degrees(theta) % 360:5.1f} deg "
+                      f"({data['crank_omega'][row] * 60 / (2 * np.pi):5.1f} rpm)")
+
+    folder = os.path.dirname(os.path.abspath(args.out))
+    if not os.path.isdir(folder):
+        raise InputError(args.out, f"output folder {folder} does not exist")
+    descriptor, temporary = tempfile.mkstemp(
+        dir=folder, prefix="." + os.path.basename(args.out) + ".", suffix=".partial." + fmt)
+    os.close(descriptor)
+    try:
+        writer = animation.FFMpegWriter(fps=fps, codec="h264" if fmt == "mp4" else None,
+                                        extra_args=["-loglevel", "error"])
+        with writer.saving(figure, temporary, ANIMATION_DPI):
+            for frame in range(frames):
+                draw(frame)
+                writer.grab_frame()
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(temporary, 0o666 & ~umask)
+        os.replace(temporary, args.out)
+    except BaseException:
+        try:
+            os.unlink(temporary)
+        except OSError:
+            pass
+        raise
+
+
 # -------------------------------------------------------------------------- main
 
 
@@ -491,6 +672,19 @@ def build_parser():
                     "surfaces over t and x.")
     analytic.add_argument("--dir", required=True, metavar="DIR", help="folder with the three CSV grids")
     analytic.set_defaults(handler=command_analytic)
+
+    animate = commands.add_parser(
+        "animate", help="stick-figure animation of a finished run at real time (mp4 or gif)",
+        description="Draw the legs and the crank of a finished run, one frame per 1/fps s of "
+                    "simulated time (mp4: 30 fps, gif: 20 fps), with the knee angles and the "
+                    "crank angle, and encode them with ffmpeg. The leg geometry is the run's "
+                    "planar two-link leg when its crank.kinematics is planar, a schematic for "
+                    "the cosine map.")
+    animate.add_argument("--csv", required=True, metavar="PATH", help="trajectory.csv of the run")
+    animate.add_argument("--run-json", required=True, metavar="PATH", help="run.json of the run")
+    animate.add_argument("--out", required=True, metavar="FILE", help="video file to write (must not exist)")
+    animate.add_argument("--format", required=True, choices=sorted(ANIMATION_FPS), help="mp4 (H.264) or gif")
+    animate.set_defaults(handler=command_animate)
 
     serve = commands.add_parser(
         "serve", help="draw figures on request (kneecosim starts one per run or sweep)",

@@ -166,7 +166,8 @@ void PlotServer::Stop() {
   socket_ = -1;
   if (pid_ > 0) {
     // Every figure it answered is complete (renamed into place); anything else is not wanted.
-    kill(pid_, SIGTERM);
+    // SIGKILL: the child inherits this thread's signal mask, which may block SIGTERM.
+    kill(pid_, SIGKILL);
     int status = 0;
     while (waitpid(pid_, &status, 0) < 0 && errno == EINTR) {
     }

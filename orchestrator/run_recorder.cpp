@@ -150,6 +150,7 @@ RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
   for (auto& [key, value] : extra.items()) json[key] = value;
   json["parameters"] = nlohmann::ordered_json::parse(ScenarioToJson(scenario));
 
+  const auto plots_started = std::chrono::steady_clock::now();
   if (result.completed && description.make_plots) {
     PlotCommand plot;
     plot.arguments = {
@@ -168,6 +169,11 @@ RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
   // The whole run as its user waits for it, plots included (loop_wall_time_s: the stepping).
   const std::chrono::duration<double> wall = std::chrono::steady_clock::now() - started;
   json["wall_time_s"] = wall.count();
+  if (json.contains("plots")) {
+    // What the plots add to the wall time: drawing after the data are complete.
+    json["plots_wall_time_s"] =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - plots_started).count();
+  }
   WriteRunJson(folder, json);
 
   if (!description.quiet) {

@@ -339,7 +339,7 @@ def new_figure(rows, columns, width_per_column=6.0, height_per_row=3.6, legend_w
 
 def label_axes(ax, title, ylabel):
     """Sets a panel's title and y label."""
-    ax.set_title(title)
+    ax.set_title(title, y=1.0)  # a fixed y: matplotlib skips placing it by every tick's bounding box
     ax.set_ylabel(ylabel)
 
 

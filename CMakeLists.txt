@@ -31,6 +31,15 @@ if(NOT FASTDDSGEN)
   message(FATAL_ERROR "kneecosim needs fastddsgen to generate the IDL types: "
                       "`apt-get install -y fastddsgen`.")
 endif()
+# A run's trajectory.png: PLplot's pngcairo driver (orchestrator/trajectory_plot_main.cpp).
+find_package(PkgConfig QUIET)
+if(PkgConfig_FOUND)
+  pkg_check_modules(PLPLOT QUIET IMPORTED_TARGET plplot)
+endif()
+if(NOT PLPLOT_FOUND)
+  message(FATAL_ERROR "kneecosim draws a run's plot with PLplot: "
+                      "`apt-get install -y libplplot-dev plplot-driver-cairo`.")
+endif()
 find_program(KNEECOSIM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 if(NOT KNEECOSIM_PYTHON)
   message(FATAL_ERROR "kneecosim plots with Debian's python3 and matplotlib: "

@@ -3,4 +3,4 @@ target_link_libraries(kneecosim PRIVATE kneecosim_orchestrator_core kneecosim_se
 # --transport dds: the launcher, and the four executables it starts from this folder.
 target_link_libraries(kneecosim PRIVATE kneecosim_dds_run)
 add_dependencies(kneecosim
-  kneecosim-orchestrator kneecosim-left-leg kneecosim-right-leg kneecosim-crank)
+  kneecosim-orchestrator kneecosim-left-leg kneecosim-right-leg kneecosim-crank kneecosim-plot)

@@ -75,9 +75,6 @@ int Run(Options& options, SignalWatcher& watcher) {
                     options.out));
   }
 
-  // Python and matplotlib load while the participants join and the run steps.
-  std::unique_ptr<PlotServer> plot_server;
-  if (!options.no_plots) plot_server = std::make_unique<PlotServer>();
   const auto created = std::chrono::steady_clock::now();
   // Before the orchestrator's own participant, which is one of its clients.
   std::unique_ptr<DiscoveryServer> discovery_server;
@@ -119,7 +116,6 @@ int Run(Options& options, SignalWatcher& watcher) {
   description.transport = "dds";
   description.run_id = options.dds.run_id;
   description.make_plots = !options.no_plots;
-  description.plot_server = plot_server.get();
   const RecordedRun run = RecordRun(
       description, folder, DdsStepper(orchestrator, joined, options.dds, options.grant_lead));
   return run.completed ? 0 : 1;

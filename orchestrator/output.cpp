@@ -229,28 +229,45 @@ bool PlotServer::Draw(const PlotCommand& command) {
   return true;
 }
 
-bool RunPlotScript(const PlotCommand& command) {
-  const std::string script = PlotScript();
-  std::vector<std::string> argv_strings = {KNEECOSIM_PYTHON, script};
-  argv_strings.insert(argv_strings.end(), command.arguments.begin(), command.arguments.end());
+namespace {
+
+/// Starts `argv` and waits for it; false (after saying why) unless it exits 0.
+bool SpawnAndWait(std::vector<std::string> argv_strings, const std::string& what) {
   std::vector<char*> argv;
   for (std::string& argument : argv_strings) argv.push_back(argument.data());
   argv.push_back(nullptr);
   pid_t pid = 0;
-  if (posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ) != 0) {
+  if (const int error = posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ);
+      error != 0) {
     fmt::print(stderr, "kneecosim: plots skipped: cannot start {}: {}\n", argv[0],
-               std::strerror(errno));
+               std::strerror(error));
     return false;
   }
   int status = 0;
   while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
   }
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-    fmt::print(stderr, "kneecosim: plotting failed ({} {}); the run's data are complete\n", argv[0],
-               script);
+    fmt::print(stderr, "kneecosim: plotting failed ({}); the run's data are complete\n", what);
     return false;
   }
   return true;
+}
+
+}  // namespace
+
+bool DrawTrajectoryPlot(const fs::path& csv, const fs::path& png, const std::string& title,
+                        bool crank) {
+  std::vector<std::string> argv = {
+      KNEECOSIM_PLOT_EXECUTABLE, "--csv", csv.string(), "--out", png.string(), "--title", title};
+  if (crank) argv.push_back("--crank");
+  return SpawnAndWait(std::move(argv), KNEECOSIM_PLOT_EXECUTABLE);
+}
+
+bool RunPlotScript(const PlotCommand& command) {
+  const std::string script = PlotScript();
+  std::vector<std::string> argv = {KNEECOSIM_PYTHON, script};
+  argv.insert(argv.end(), command.arguments.begin(), command.arguments.end());
+  return SpawnAndWait(std::move(argv), std::string(KNEECOSIM_PYTHON) + " " + script);
 }
 
 }  // namespace kneecosim

@@ -51,6 +51,12 @@ std::vector<TrajectoryRow> ReadTrajectory(const std::filesystem::path& csv);
 struct PlotCommand {
   std::vector<std::string> arguments;  ///< after `python3 kneecosim_plot.py`
 };
+/// Draws a run's trajectory.png (the paper's Fig. 6 layout, the crank too if `crank`) with
+/// kneecosim-plot (PLplot, no Python start: orchestrator/trajectory_plot_main.cpp); returns false
+/// (after printing why) if it failed.
+bool DrawTrajectoryPlot(const std::filesystem::path& csv, const std::filesystem::path& png,
+                        const std::string& title, bool crank);
+
 /// Runs the plot script once; returns false (after printing why) if it failed: a plot is never
 /// worth losing a run for.
 bool RunPlotScript(const PlotCommand& command);

@@ -89,13 +89,6 @@ RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
   const Scenario& scenario = description.scenario;
   RecordedRun result;
   const auto started = std::chrono::steady_clock::now();
-  // Started first: Python and matplotlib load while the run steps.
-  std::unique_ptr<PlotServer> own_plot_server;
-  PlotServer* plot_server = description.plot_server;
-  if (description.make_plots && plot_server == nullptr) {
-    own_plot_server = std::make_unique<PlotServer>();
-    plot_server = own_plot_server.get();
-  }
   nlohmann::ordered_json json;
   json["kneecosim_version"] = KNEECOSIM_VERSION;
   json["scenario"] = scenario.name;
@@ -152,19 +145,13 @@ RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
 
   const auto plots_started = std::chrono::steady_clock::now();
   if (result.completed && description.make_plots) {
-    PlotCommand plot;
-    plot.arguments = {
-        "single",
-        "--csv",
-        result.trajectory.string(),
-        "--out",
-        (folder / "trajectory.png").string(),
-        "--title",
-        fmt::format("{} ({}, {})", scenario.name, description.mode, description.transport)};
-    if (scenario.crank.cleat_stiffness != 0.0 || scenario.crank.cleat_damping != 0.0) {
-      plot.arguments.push_back("--crank");
+    const bool crank = scenario.crank.cleat_stiffness != 0.0 || scenario.crank.cleat_damping != 0.0;
+    if (DrawTrajectoryPlot(
+            result.trajectory, folder / "trajectory.png",
+            fmt::format("{} ({}, {})", scenario.name, description.mode, description.transport),
+            crank)) {
+      json["plots"] = {"trajectory.png"};
     }
-    if (plot_server->Draw(plot)) json["plots"] = {"trajectory.png"};
   }
   // The whole run as its user waits for it, plots included (loop_wall_time_s: the stepping).
   const std::chrono::duration<double> wall = std::chrono::steady_clock::now() - started;

@@ -24,9 +24,6 @@ struct RunDescription {
   bool make_plots = true;
   bool quiet = false;         ///< no summary on stdout
   bool show_progress = true;  ///< the progress line on stderr (on a terminal)
-  /// Draws the plots; null: RecordRun starts its own before stepping (Python and matplotlib load
-  /// while the run steps).
-  PlotServer* plot_server = nullptr;
 };
 
 /// Does the stepping: sends every row to the sink, reports progress, and fills `participants`

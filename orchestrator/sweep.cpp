@@ -34,7 +34,7 @@ bool RunSweep(const RunDescription& description, const fs::path& folder,
   const Sweep& sweep = *description.scenario.sweep;
   const std::string short_key = sweep.key.substr(sweep.key.find('.') + 1);
   const std::size_t count = sweep.values.size();
-  // One plotting process for every figure of the sweep, loading while the points step.
+  // The overlay's plotting process, loading Python and matplotlib while the points step.
   std::unique_ptr<PlotServer> plot_server;
   if (description.make_plots) plot_server = std::make_unique<PlotServer>();
 
@@ -46,7 +46,6 @@ bool RunSweep(const RunDescription& description, const fs::path& folder,
     point.scenario = SweepPoint(description.scenario, i);
     point.quiet = true;
     point.show_progress = jobs <= 1;  // progress lines of concurrent points would garble
-    point.plot_server = plot_server.get();
     point_folders[i] = folder / fmt::format("{}_{}", short_key, sweep.values[i]);
     fs::create_directory(point_folders[i]);
     steppers[i] = make_stepper(point.scenario, i);

@@ -9,7 +9,7 @@ packages=(
   libgtest-dev libgmock-dev
   libtomlplusplus-dev libcli11-dev nlohmann-json3-dev libfmt-dev libspdlog-dev
   libssl-dev openssl
-  python3 python3-matplotlib ffmpeg
+  python3 python3-matplotlib ffmpeg libplplot-dev plplot-driver-cairo
   iproute2 procps bc
 )
 missing=()

@@ -24,6 +24,8 @@ check "10001 rows" test "$(($(wc -l < a/trajectory.csv) - 1))" -eq 10001
 check "last row is t = 10" test "$(tail -1 a/trajectory.csv | cut -d, -f1)" = "10"
 check "no partial file left" test ! -e a/trajectory.csv.partial
 check "plot written" test -s a/trajectory.png
+check "plot is a PNG" test "$(head -c 8 a/trajectory.png | od -An -tx1 | tr -d ' \n')" = 89504e470d0a1a0a
+check "run.json lists the plot" grep -q '"plots_wall_time_s"' a/run.json
 check "run.json completed" grep -q '"status": "completed"' a/run.json
 sha=$(sha256sum a/trajectory.csv | cut -d' ' -f1)
 check "run.json has the CSV's SHA-256" grep -q "\"trajectory_sha256\": \"$sha\"" a/run.json

@@ -33,6 +33,16 @@ for field in scenario_hash mode transport steps wall_time_s steps_per_second par
   check "run.json has $field" grep -q "\"$field\"" a/run.json
 done
 
+# kneecosim-plot (a run's plot): bad input is one line, exit 2, no PNG.
+set +e
+"$(dirname "$bin")/kneecosim-plot" --csv nope.csv --out nope.png 2> plot.err
+status=$?
+set -e
+check "kneecosim-plot bad input exits 2" test $status -eq 2
+check "kneecosim-plot bad input one line" test "$(wc -l < plot.err)" -eq 1
+check "kneecosim-plot bad input names the file" grep -q "nope.csv" plot.err
+check "kneecosim-plot bad input writes no PNG" test ! -e nope.png -a ! -e nope.png.partial
+
 # Determinism: a second run gives the same bytes.
 "$bin" run "$src/scenarios/paper.toml" --transport inproc --out b --no-plots > /dev/null
 check "rerun is byte-identical" cmp -s a/trajectory.csv b/trajectory.csv

@@ -62,7 +62,7 @@ int Run(const RunOptions& options) {
   dds_options.pace = options.pace;
   if (!options.run_id.empty()) ValidateRunId(options.run_id);
   dds_options.run_id = options.run_id.empty() ? MakeRunId() : options.run_id;
-  // Multi-host options (README.md, "Running on several machines"): the four processes need every
+  // Multi-host options (docs/multihost.md): the four processes need every
   // certificate here.
   dds_options.security_dir = options.security_dir;
   const bool auto_discovery_server = options.discovery_server == "auto";

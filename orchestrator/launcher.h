@@ -28,7 +28,7 @@ std::string ParticipantExecutable(Role role);
 std::vector<std::string> ParticipantArguments(Role role, const DdsOptions& options);
 
 /// `--security DIR` (absolute) and `--discovery-server HOST:PORT` as set in `options`, for the
-/// orchestrator and participant command lines (README.md, "Running on several machines").
+/// orchestrator and participant command lines (docs/multihost.md).
 std::vector<std::string> MultihostArguments(const DdsOptions& options);
 
 /// Child processes of this process, spawned and reaped together.

@@ -99,8 +99,7 @@ int Run(Options& options, SignalWatcher& watcher) {
     fmt::print("kneecosim-orchestrator: {} joined from {} pid {}{}\n", RoleName(p.role), p.host,
                p.pid, addresses.empty() ? "" : fmt::format(" ({})", fmt::join(addresses, ", ")));
   }
-  // Discovery, handshake and matching of every endpoint (README.md, "Running on several machines"
-  // quotes these).
+  // Discovery, handshake and matching of every endpoint (docs/multihost.md quotes these).
   fmt::print(
       "kneecosim-orchestrator: all joined and matched {:.3f} s after the orchestrator's "
       "participant was created\n",

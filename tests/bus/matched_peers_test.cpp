@@ -1,7 +1,7 @@
 // dds/bus.h with real Fast DDS participants in this process: a Writer and a Reader know *which*
 // participants they matched (MatchedWith), not only how many, and a sample's WriterId is its
 // writer's participant. The participants rely on this to tell their run's peers from an
-// observer or another run's process on the same domain (README.md, "What happens when...").
+// observer or another run's process on the same domain (docs/faults.md).
 // The topic name carries this process's pid, so no other test's endpoint can match ours. Every
 // wait has a timeout; nothing sleeps.
 

@@ -1,5 +1,5 @@
 # Fault-injection tests (label `faults`): the real executables killed, interrupted, duplicated,
-# mismatched, fed NaN and run side by side (README.md, "What happens when..."). Every test has its own DDS domain id
+# mismatched, fed NaN and run side by side (docs/faults.md). Every test has its own DDS domain id
 # (121..160, apart from the multiprocess tests' 101..120) so `ctest -j` never mixes two tests,
 # and a TIMEOUT; the driver kills every child it started on exit.
 set(KNEECOSIM_FAULTS_TEST ${CMAKE_CURRENT_SOURCE_DIR}/faults_test.sh)

@@ -1,6 +1,6 @@
 #!/bin/bash
 # Fault-injection tests (ctest label `faults`): the real executables, killed, interrupted,
-# duplicated, mismatched, fed NaN, run side by side. README.md, "What happens when..." lists the cases and the
+# duplicated, mismatched, fed NaN, run side by side. docs/faults.md lists the cases and the
 # measured times.
 #   faults_test.sh BIN_DIR SCENARIO_DIR DOMAIN CASE [ARGS...]
 # Cases:
@@ -19,7 +19,7 @@
 #   shm N                 N crash runs in a row (private /dev/shm): no more Fast DDS files after N
 #                         than after one
 #   no_overwrite          an existing --out folder is refused (exit 2) and left untouched
-# Prints "measured: ..." lines (seconds) for README.md, "What happens when...". Every child is killed by the EXIT
+# Prints "measured: ..." lines (seconds) for docs/faults.md. Every child is killed by the EXIT
 # trap; every wait is bounded (the short sleeps below are polling slices of bounded waits).
 set -uo pipefail
 # shellcheck source=../lib/test_lib.sh

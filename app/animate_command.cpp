@@ -95,6 +95,7 @@ int RunAnimate(AnimateOptions options) {
                        out.string(),
                        "--format",
                        options.format};
+  command.timeout = std::chrono::hours(1);  // about 1 s of drawing per second of run, 30 fps
   if (!RunPlotScript(command)) return 1;
   fmt::print("animation: {}\n", out.string());
   return 0;

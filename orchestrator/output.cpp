@@ -6,6 +6,7 @@
 #include <signal.h>
 #include <spawn.h>
 #include <sys/socket.h>
+#include <sys/syscall.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -231,8 +232,10 @@ bool PlotServer::Draw(const PlotCommand& command) {
 
 namespace {
 
-/// Starts `argv` and waits for it; false (after saying why) unless it exits 0.
-bool SpawnAndWait(std::vector<std::string> argv_strings, const std::string& what) {
+/// Starts `argv` and waits for it, at most `timeout` (then it is killed); false (after saying
+/// why) unless it exits 0. The wait is a poll on the child's pidfd: no polling loop.
+bool SpawnAndWait(std::vector<std::string> argv_strings, const std::string& what,
+                  std::chrono::seconds timeout) {
   std::vector<char*> argv;
   for (std::string& argument : argv_strings) argv.push_back(argument.data());
   argv.push_back(nullptr);
@@ -242,6 +245,25 @@ bool SpawnAndWait(std::vector<std::string> argv_strings, const std::string& what
     fmt::print(stderr, "kneecosim: plots skipped: cannot start {}: {}\n", argv[0],
                std::strerror(error));
     return false;
+  }
+  const int pidfd = static_cast<int>(syscall(SYS_pidfd_open, pid, 0));
+  if (pidfd >= 0) {
+    pollfd exited{pidfd, POLLIN, 0};
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    int ready = 0;
+    do {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+          deadline - std::chrono::steady_clock::now());
+      ready = left.count() > 0 ? poll(&exited, 1, static_cast<int>(left.count())) : 0;
+    } while (ready < 0 && errno == EINTR);
+    close(pidfd);
+    if (ready == 0) {
+      kill(pid, SIGKILL);
+      fmt::print(stderr,
+                 "kneecosim: {} took more than {} s and was killed; the run's data are "
+                 "complete\n",
+                 what, timeout.count());
+    }
   }
   int status = 0;
   while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
@@ -260,14 +282,15 @@ bool DrawTrajectoryPlot(const fs::path& csv, const fs::path& png, const std::str
   std::vector<std::string> argv = {
       KNEECOSIM_PLOT_EXECUTABLE, "--csv", csv.string(), "--out", png.string(), "--title", title};
   if (crank) argv.push_back("--crank");
-  return SpawnAndWait(std::move(argv), KNEECOSIM_PLOT_EXECUTABLE);
+  return SpawnAndWait(std::move(argv), KNEECOSIM_PLOT_EXECUTABLE, kTrajectoryPlotTimeout);
 }
 
 bool RunPlotScript(const PlotCommand& command) {
   const std::string script = PlotScript();
   std::vector<std::string> argv = {KNEECOSIM_PYTHON, script};
   argv.insert(argv.end(), command.arguments.begin(), command.arguments.end());
-  return SpawnAndWait(std::move(argv), std::string(KNEECOSIM_PYTHON) + " " + script);
+  return SpawnAndWait(std::move(argv), std::string(KNEECOSIM_PYTHON) + " " + script,
+                      command.timeout);
 }
 
 }  // namespace kneecosim

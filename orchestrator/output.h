@@ -6,6 +6,7 @@
 
 #include <sys/types.h>
 
+#include <chrono>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
@@ -50,7 +51,12 @@ std::vector<TrajectoryRow> ReadTrajectory(const std::filesystem::path& csv);
 /// The interpreter and script that draw the plots (Debian python3 + matplotlib).
 struct PlotCommand {
   std::vector<std::string> arguments;  ///< after `python3 kneecosim_plot.py`
+  /// RunPlotScript kills the script after this long (an animation of a long run takes minutes).
+  std::chrono::seconds timeout{600};
 };
+
+/// DrawTrajectoryPlot kills kneecosim-plot after this long (it takes about 0.3 s).
+inline constexpr std::chrono::seconds kTrajectoryPlotTimeout{60};
 /// Draws a run's trajectory.png (the paper's Fig. 6 layout, the crank too if `crank`) with
 /// kneecosim-plot (PLplot, no Python start: orchestrator/trajectory_plot_main.cpp); returns false
 /// (after printing why) if it failed.

@@ -163,6 +163,13 @@ struct DdsOrchestrator::Impl {
     Recorded(role, last);
   }
 
+  /// True if every role has sent its samples up to `row` (lock held).
+  bool AllRecordedFrom(std::int64_t row) const {
+    return latest_step.size() == 3 &&
+           std::all_of(latest_step.begin(), latest_step.end(),
+                       [&](const auto& entry) { return entry.second >= row; });
+  }
+
   /// `role` has sent its states up to `step` (lock held).
   void Recorded(Role role, std::int64_t step) {
     auto& latest = latest_step[role];
@@ -170,9 +177,7 @@ struct DdsOrchestrator::Impl {
     // Wake the main thread only once row `wake_row` is complete (samples of one writer arrive
     // in order): it regrants every half window, so it wakes once per half window, not three
     // times per step, leaving the two cores to the participants.
-    if (latest_step.size() == 3 &&
-        std::all_of(latest_step.begin(), latest_step.end(),
-                    [&](const auto& entry) { return entry.second >= wake_row; })) {
+    if (AllRecordedFrom(wake_row)) {
       ++events;
       changed.notify_all();
     }
@@ -368,6 +373,9 @@ struct DdsOrchestrator::Impl {
     std::vector<Waveform> arrived;
     std::unique_lock lock(mutex);
     while (true) {
+      // Events from now on wake the wait below: samples that come while this thread works on
+      // the ones it takes now must not be slept through.
+      const std::uint64_t seen = events;
       arrived.swap(inbox);
       std::deque<Announcement> pending;
       pending.swap(announces);
@@ -399,7 +407,6 @@ struct DdsOrchestrator::Impl {
       complete_rows = next;
       ThrowIfOver();
       wake_row = granted < last_step ? std::max(next, granted - lead / 2 + 1) : step_count;
-      const std::uint64_t seen = events;
       // Paced: wake up for the next grant's wall time as well.
       auto wake_at = progress_deadline;
       if (options.pace > 0.0 && granted < last_step) {
@@ -410,7 +417,10 @@ struct DdsOrchestrator::Impl {
         progress_deadline = std::max(progress_deadline, wake_at + Seconds(options.step_timeout_s));
       }
       if (!changed.wait_until(lock, wake_at,
-                              [&] { return events != seen || stop_reason || abort_reason; }) &&
+                              [&] {
+                                return events != seen || stop_reason || abort_reason ||
+                                       (!inbox.empty() && AllRecordedFrom(wake_row));
+                              }) &&
           inbox.empty() && Clock::now() >= progress_deadline) {
         throw ProtocolError(fmt::format("no progress for {} s in run {}: {}",
                                         options.step_timeout_s, options.run_id,

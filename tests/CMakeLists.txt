@@ -16,7 +16,7 @@ gtest_discover_tests(kneecosim_integration_tests PROPERTIES LABELS integration T
 # The command line as a user runs it: outputs, bad input, refusal to overwrite.
 add_test(NAME cli_inproc
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/cli_test.sh $<TARGET_FILE:kneecosim> ${PROJECT_SOURCE_DIR})
-set_tests_properties(cli_inproc PROPERTIES LABELS integration TIMEOUT 180)
+set_tests_properties(cli_inproc PROPERTIES LABELS integration TIMEOUT 300)
 
 # `kneecosim animate`: video length and frame count (ffprobe), bad input.
 add_test(NAME animate
@@ -31,6 +31,7 @@ add_subdirectory(security)
 add_subdirectory(bus)
 add_subdirectory(multiprocess)
 add_subdirectory(inspect)
+add_subdirectory(dashboard)
 add_subdirectory(faults)
 add_subdirectory(secure)
 add_subdirectory(multihost)

@@ -1,4 +1,4 @@
-add_executable(kneecosim main.cpp analytic_figures.cpp)
+add_executable(kneecosim main.cpp analytic_figures.cpp animate_command.cpp)
 # `kneecosim dashboard`: cpp-httplib serves web/ (copied to ${PROJECT_BINARY_DIR}/web).
 add_library(kneecosim_dashboard_command dashboard_command.cpp)
 target_compile_definitions(kneecosim_dashboard_command PRIVATE KNEECOSIM_WEB_DIR="${PROJECT_BINARY_DIR}/web")
@@ -11,4 +11,4 @@ target_link_libraries(kneecosim PRIVATE kneecosim_orchestrator_core kneecosim_se
 # --transport dds: the launcher, and the four executables it starts from this folder.
 target_link_libraries(kneecosim PRIVATE kneecosim_dds_run)
 add_dependencies(kneecosim
-  kneecosim-orchestrator kneecosim-left-leg kneecosim-right-leg kneecosim-crank)
+  kneecosim-orchestrator kneecosim-left-leg kneecosim-right-leg kneecosim-crank kneecosim-plot)

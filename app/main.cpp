@@ -11,9 +11,11 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "app/analytic_figures.h"
+#include "app/animate_command.h"
 #include "app/dashboard_command.h"
 #include "app/inspect_commands.h"
 #include "app/security_command.h"
@@ -34,6 +36,8 @@ using namespace kneecosim;
 
 namespace {
 
+int DefaultJobs() { return std::max(1, static_cast<int>(std::thread::hardware_concurrency())); }
+
 struct RunOptions {
   std::string scenario_file;
   std::vector<std::string> overrides;
@@ -49,6 +53,7 @@ struct RunOptions {
   double pace = 0.0;  ///< simulated seconds per wall second; 0: as fast as it goes
   std::string security_dir;
   std::string discovery_server;  ///< HOST:PORT, or "auto"
+  int jobs = DefaultJobs();      ///< sweep points run at the same time
 };
 
 int Run(const RunOptions& options) {
@@ -79,7 +84,7 @@ int Run(const RunOptions& options) {
   dds_options.pace = options.pace;
   if (!options.run_id.empty()) ValidateRunId(options.run_id);
   dds_options.run_id = options.run_id.empty() ? MakeRunId() : options.run_id;
-  // Multi-host options (README.md, "Running on several machines"): the four processes need every
+  // Multi-host options (docs/multihost.md): the four processes need every
   // certificate here.
   dds_options.security_dir = options.security_dir;
   const bool auto_discovery_server = options.discovery_server == "auto";
@@ -106,13 +111,13 @@ int Run(const RunOptions& options) {
   description.mode = options.mode;
   description.transport = options.mode == "monolithic" ? "none" : options.transport;
   description.make_plots = !options.no_plots;
-  const auto make_stepper = [&](const Scenario& point) {
+  const auto make_stepper = [&](const Scenario& point, std::size_t point_index) {
     if (options.mode == "monolithic") return MonolithicStepper(point);
-    if (dds) return LocalDdsStepper(point, dds_options, kDefaultGrantLead);
+    if (dds) return LocalDdsStepper(point, dds_options, kDefaultGrantLead, point_index);
     return InProcessStepper(point, options.pace);
   };
   const fs::path folder = CreateOutputFolder(options.out, scenario.name);
-  if (scenario.sweep) return RunSweep(description, folder, make_stepper) ? 0 : 1;
+  if (scenario.sweep) return RunSweep(description, folder, make_stepper, options.jobs) ? 0 : 1;
   if (dds) {
     // Four processes: the orchestrator records into `folder`, the participants join it.
     DdsLaunch launch;
@@ -126,7 +131,7 @@ int Run(const RunOptions& options) {
     if (fs::is_empty(folder, ignored)) fs::remove(folder, ignored);  // the run never started
     return status;
   }
-  return RecordRun(description, folder, make_stepper(scenario)).completed ? 0 : 1;
+  return RecordRun(description, folder, make_stepper(scenario, 0)).completed ? 0 : 1;
 }
 
 /// Steps to turn `a` into `b` (insert, delete, replace one character): for "did you mean".
@@ -199,6 +204,8 @@ int main(int argc, char** argv) {
   AddSecurityCommand(app, security_action);
   std::function<int()> inspect_action;
   AddInspectCommands(app, inspect_action);
+  std::function<int()> animate_action;
+  AddAnimateCommand(app, animate_action);
   std::function<int()> dashboard_action;
   AddDashboardCommand(app, dashboard_action);
 
@@ -234,6 +241,10 @@ int main(int argc, char** argv) {
                   "At most this many simulated seconds per wall second (1: real time), e.g. to "
                   "watch a run; the bytes do not change. Default: as fast as it goes")
       ->check(CLI::PositiveNumber);
+  run->add_option("--jobs", run_options.jobs,
+                  "Sweep points run at the same time (default: the number of cores, here " +
+                      std::to_string(DefaultJobs()) + "); the outputs are the same for every N")
+      ->check(CLI::Range(1, 1024));
   run->add_option("--security", run_options.security_dir,
                   "DDS Security folder from `kneecosim security init DIR`: every process "
                   "authenticates with its role's certificate; topics access-controlled, encrypted");
@@ -265,6 +276,7 @@ int main(int argc, char** argv) {
   try {
     if (security_action) return security_action();
     if (inspect_action) return inspect_action();
+    if (animate_action) return animate_action();
     if (dashboard_action) return dashboard_action();
     if (run->parsed()) return Run(run_options);
     if (figures->parsed()) {

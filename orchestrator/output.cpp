@@ -2,7 +2,11 @@
 
 #include <fmt/chrono.h>
 #include <fmt/format.h>
+#include <poll.h>
+#include <signal.h>
 #include <spawn.h>
+#include <sys/socket.h>
+#include <sys/syscall.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -171,29 +175,174 @@ std::vector<TrajectoryRow> ReadTrajectory(const fs::path& csv) {
   return rows;
 }
 
-bool RunPlotScript(const PlotCommand& command) {
+namespace {
+
+std::string PlotScript() {
   const char* script_override = std::getenv("KNEECOSIM_PLOT_SCRIPT");
-  const std::string script = script_override != nullptr ? script_override : KNEECOSIM_PLOT_SCRIPT;
-  std::vector<std::string> argv_strings = {KNEECOSIM_PYTHON, script};
-  argv_strings.insert(argv_strings.end(), command.arguments.begin(), command.arguments.end());
+  return script_override != nullptr ? script_override : KNEECOSIM_PLOT_SCRIPT;
+}
+
+}  // namespace
+
+PlotServer::PlotServer() {
+  int sockets[2] = {-1, -1};
+  if (socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, sockets) != 0) {
+    fmt::print(stderr, "kneecosim: plots skipped: socketpair: {}\n", std::strerror(errno));
+    return;
+  }
+  // The child's end becomes its fd 3 (dup2 clears close-on-exec there); stdout and stderr stay
+  // the user's, so matplotlib's warnings cannot garble the answers.
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_adddup2(&actions, sockets[1], 3);
+  std::vector<std::string> argv_strings = {KNEECOSIM_PYTHON, PlotScript(), "serve", "--fd", "3"};
+  std::vector<char*> argv;
+  for (std::string& argument : argv_strings) argv.push_back(argument.data());
+  argv.push_back(nullptr);
+  const int spawned = posix_spawn(&pid_, argv[0], &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  close(sockets[1]);
+  if (spawned != 0) {
+    fmt::print(stderr, "kneecosim: plots skipped: cannot start {}: {}\n", argv[0],
+               std::strerror(spawned));
+    close(sockets[0]);
+    pid_ = -1;
+    return;
+  }
+  socket_ = sockets[0];
+}
+
+PlotServer::~PlotServer() { Stop(); }
+
+void PlotServer::Stop() {
+  if (socket_ >= 0) close(socket_);
+  socket_ = -1;
+  if (pid_ > 0) {
+    // Every figure it answered is complete (renamed into place); anything else is not wanted.
+    // SIGKILL: the child inherits this thread's signal mask, which may block SIGTERM.
+    kill(pid_, SIGKILL);
+    int status = 0;
+    while (waitpid(pid_, &status, 0) < 0 && errno == EINTR) {
+    }
+  }
+  pid_ = -1;
+}
+
+bool PlotServer::Draw(const PlotCommand& command) {
+  std::lock_guard lock(mutex_);
+  if (socket_ < 0) return false;
+  const std::string request = nlohmann::json(command.arguments).dump() + "\n";
+  std::size_t sent = 0;
+  while (sent < request.size()) {
+    const ssize_t n = send(socket_, request.data() + sent, request.size() - sent, MSG_NOSIGNAL);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      fmt::print(stderr, "kneecosim: plots skipped: the plotting process is gone ({})\n",
+                 std::strerror(errno));
+      Stop();
+      return false;
+    }
+    sent += static_cast<std::size_t>(n);
+  }
+  const auto deadline =
+      std::chrono::steady_clock::now() + std::chrono::milliseconds(kDrawTimeoutMs);
+  while (received_.find('\n') == std::string::npos) {
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+        deadline - std::chrono::steady_clock::now());
+    pollfd waiting{socket_, POLLIN, 0};
+    const int ready = left.count() > 0 ? poll(&waiting, 1, static_cast<int>(left.count())) : 0;
+    if (ready < 0 && errno == EINTR) continue;
+    if (ready == 0) {
+      fmt::print(stderr,
+                 "kneecosim: plotting {} took more than {} s: plotting process killed; the run's "
+                 "data are complete\n",
+                 command.arguments.empty() ? "" : command.arguments[0], kDrawTimeoutMs / 1000);
+      Stop();
+      return false;
+    }
+    char buffer[256];
+    const ssize_t n = ready > 0 ? recv(socket_, buffer, sizeof(buffer), 0) : -1;
+    if (n <= 0) {
+      fmt::print(stderr,
+                 "kneecosim: plotting failed (the plotting process {} ended); the run's "
+                 "data are complete\n",
+                 PlotScript());
+      Stop();
+      return false;
+    }
+    received_.append(buffer, static_cast<std::size_t>(n));
+  }
+  const std::string answer = received_.substr(0, received_.find('\n'));
+  received_.erase(0, answer.size() + 1);
+  if (answer != "ok") {
+    fmt::print(stderr, "kneecosim: plotting failed ({} {}); the run's data are complete\n",
+               PlotScript(), command.arguments.empty() ? "" : command.arguments[0]);
+    return false;
+  }
+  return true;
+}
+
+namespace {
+
+/// Starts `argv` and waits for it, at most `timeout` (then it is killed); false (after saying
+/// why) unless it exits 0. The wait is a poll on the child's pidfd: no polling loop.
+bool SpawnAndWait(std::vector<std::string> argv_strings, const std::string& what,
+                  std::chrono::seconds timeout) {
   std::vector<char*> argv;
   for (std::string& argument : argv_strings) argv.push_back(argument.data());
   argv.push_back(nullptr);
   pid_t pid = 0;
-  if (posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ) != 0) {
+  if (const int error = posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ);
+      error != 0) {
     fmt::print(stderr, "kneecosim: plots skipped: cannot start {}: {}\n", argv[0],
-               std::strerror(errno));
+               std::strerror(error));
     return false;
+  }
+  const int pidfd = static_cast<int>(syscall(SYS_pidfd_open, pid, 0));
+  if (pidfd >= 0) {
+    pollfd exited{pidfd, POLLIN, 0};
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    int ready = 0;
+    do {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+          deadline - std::chrono::steady_clock::now());
+      ready = left.count() > 0 ? poll(&exited, 1, static_cast<int>(left.count())) : 0;
+    } while (ready < 0 && errno == EINTR);
+    close(pidfd);
+    if (ready == 0) {
+      kill(pid, SIGKILL);
+      fmt::print(stderr,
+                 "kneecosim: {} took more than {} s and was killed; the run's data are "
+                 "complete\n",
+                 what, timeout.count());
+    }
   }
   int status = 0;
   while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
   }
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-    fmt::print(stderr, "kneecosim: plotting failed ({} {}); the run's data are complete\n", argv[0],
-               script);
+    fmt::print(stderr, "kneecosim: plotting failed ({}); the run's data are complete\n", what);
     return false;
   }
   return true;
+}
+
+}  // namespace
+
+bool DrawTrajectoryPlot(const fs::path& csv, const fs::path& png, const std::string& title,
+                        bool crank) {
+  std::vector<std::string> argv = {
+      KNEECOSIM_PLOT_EXECUTABLE, "--csv", csv.string(), "--out", png.string(), "--title", title};
+  if (crank) argv.push_back("--crank");
+  return SpawnAndWait(std::move(argv), KNEECOSIM_PLOT_EXECUTABLE, kTrajectoryPlotTimeout);
+}
+
+bool RunPlotScript(const PlotCommand& command) {
+  const std::string script = PlotScript();
+  std::vector<std::string> argv = {KNEECOSIM_PYTHON, script};
+  argv.insert(argv.end(), command.arguments.begin(), command.arguments.end());
+  return SpawnAndWait(std::move(argv), std::string(KNEECOSIM_PYTHON) + " " + script,
+                      command.timeout);
 }
 
 }  // namespace kneecosim

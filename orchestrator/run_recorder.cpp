@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <map>
+#include <memory>
 #include <vector>
 
 #include "config/scenario_loader.h"
@@ -170,7 +171,7 @@ RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
   // A stop signal (orchestrator/stop_signals.h) ends the stepping here, on the error path below.
   const ProgressCallback progress = [&](const Progress& p) {
     ThrowIfStopRequested();
-    progress_line.Update(p.steps_done, p.window, p.iteration);
+    if (description.show_progress) progress_line.Update(p.steps_done, p.window, p.iteration);
   };
 
   nlohmann::ordered_json participants = LocalParticipants();
@@ -186,11 +187,9 @@ RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
     result.error = ExplainFailure(error.what());
     result.trajectory = writer.Abandon();
   }
-  const std::chrono::duration<double> wall = std::chrono::steady_clock::now() - started;
-
   json["steps"] = result.completed ? result.stats.steps : writer.rows() > 0 ? writer.rows() - 1 : 0;
   json["rows"] = writer.rows();
-  json["wall_time_s"] = wall.count();
+  json["wall_time_s"] = 0.0;  // set once the plots are drawn
   json["loop_wall_time_s"] = result.stats.loop_wall_time_s;
   json["steps_per_second"] = result.stats.StepsPerSecond();
   json["participants"] = participants;
@@ -203,18 +202,23 @@ RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
   for (auto& [key, value] : extra.items()) json[key] = value;
   json["parameters"] = nlohmann::ordered_json::parse(ScenarioToJson(scenario));
 
+  const auto plots_started = std::chrono::steady_clock::now();
   if (result.completed && description.make_plots) {
-    PlotCommand plot;
-    plot.arguments = {
-        "single",
-        "--csv",
-        result.trajectory.string(),
-        "--out",
-        (folder / "trajectory.png").string(),
-        "--title",
-        fmt::format("{} ({}, {})", scenario.name, description.mode, description.transport)};
-    if (CrankCoupled(scenario)) plot.arguments.push_back("--crank");
-    if (RunPlotScript(plot)) json["plots"] = {"trajectory.png"};
+    const bool crank = CrankCoupled(scenario);
+    if (DrawTrajectoryPlot(
+            result.trajectory, folder / "trajectory.png",
+            fmt::format("{} ({}, {})", scenario.name, description.mode, description.transport),
+            crank)) {
+      json["plots"] = {"trajectory.png"};
+    }
+  }
+  // The whole run as its user waits for it, plots included (loop_wall_time_s: the stepping).
+  const std::chrono::duration<double> wall = std::chrono::steady_clock::now() - started;
+  json["wall_time_s"] = wall.count();
+  if (json.contains("plots")) {
+    // What the plots add to the wall time: drawing after the data are complete.
+    json["plots_wall_time_s"] =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - plots_started).count();
   }
   WriteRunJson(folder, json);
 

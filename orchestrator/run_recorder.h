@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "orchestrator/output.h"
 #include "runtime/lockstep.h"
 #include "runtime/scenario.h"
 
@@ -23,7 +24,8 @@ struct RunDescription {
   std::string transport = "inproc";    ///< inproc | dds
   std::string run_id;
   bool make_plots = true;
-  bool quiet = false;  ///< no summary on stdout
+  bool quiet = false;         ///< no summary on stdout
+  bool show_progress = true;  ///< the progress line on stderr (on a terminal)
 };
 
 /// Does the stepping: sends every row to the sink, reports progress, and fills `participants`

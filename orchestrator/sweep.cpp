@@ -2,9 +2,14 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <memory>
+#include <mutex>
+#include <thread>
 
 #include "config/scenario_loader.h"
 #include "orchestrator/output.h"
@@ -61,33 +66,76 @@ std::string SayVerdict(const char* knee, bool falls, const std::string& short_ke
 }  // namespace
 
 bool RunSweep(const RunDescription& description, const fs::path& folder,
-              const std::function<Stepper(const Scenario&)>& make_stepper) {
+              const PointStepperFactory& make_stepper, int jobs) {
   const Sweep& sweep = *description.scenario.sweep;
   const std::string short_key = sweep.key.substr(sweep.key.find('.') + 1);
+  const std::size_t count = sweep.values.size();
+  // The overlay's plotting process, loading Python and matplotlib while the points step.
+  std::unique_ptr<PlotServer> plot_server;
+  if (description.make_plots) plot_server = std::make_unique<PlotServer>();
+
+  std::vector<RunDescription> point_descriptions(count, description);
+  std::vector<fs::path> point_folders(count);
+  std::vector<Stepper> steppers(count);
+  for (std::size_t i = 0; i < count; ++i) {
+    RunDescription& point = point_descriptions[i];
+    point.scenario = SweepPoint(description.scenario, i);
+    point.quiet = true;
+    point.show_progress = jobs <= 1;  // progress lines of concurrent points would garble
+    point_folders[i] = folder / fmt::format("{}_{}", short_key, fmt::format("{}", sweep.values[i]));
+    steppers[i] = make_stepper(point.scenario, i);
+  }
+
+  // Up to `jobs` points at a time; each point owns its participants, solvers and output folder,
+  // so the order in which they run cannot change a byte. Results are read in sweep order below.
+  std::vector<RecordedRun> runs(count);
+  std::vector<char> not_run(count, 0);  // interrupted before the point started
+  std::mutex print_mutex;
+  std::atomic<std::size_t> next{0};
+  const auto work = [&] {
+    for (std::size_t i = next++; i < count; i = next++) {
+      if (StopSignalReceived() != 0) {
+        not_run[i] = 1;
+        continue;
+      }
+      fs::create_directory(point_folders[i]);
+      {
+        std::lock_guard lock(print_mutex);
+        fmt::print("[{}/{}] {} = {} -> {}\n", i + 1, count, sweep.key, sweep.values[i],
+                   point_folders[i].string());
+        std::fflush(stdout);  // a pipe (| tee) sees each point as it starts
+      }
+      try {
+        runs[i] = RecordRun(point_descriptions[i], point_folders[i], steppers[i]);
+      } catch (const std::exception& error) {  // e.g. the folder cannot be written
+        runs[i].error = error.what();
+      }
+    }
+  };
+  const std::size_t threads = std::min<std::size_t>(std::max(jobs, 1), count);
+  if (threads <= 1) {
+    work();
+  } else {
+    std::vector<std::jthread> workers;
+    for (std::size_t t = 0; t < threads; ++t) workers.emplace_back(work);
+  }
+
   std::vector<PeakVelocity> peaks;
   std::vector<std::string> left_no_peak, right_no_peak;
   std::vector<std::string> plot_runs;
   bool all_completed = true;
   std::string stopped;
   nlohmann::ordered_json points = nlohmann::ordered_json::array();
-  for (std::size_t i = 0; i < sweep.values.size(); ++i) {
+  for (std::size_t i = 0; i < count; ++i) {
     const std::string value_text = fmt::format("{}", sweep.values[i]);
-    if (StopSignalReceived() != 0) {
+    if (not_run[i] != 0) {
       // Interrupted: the points not run yet are listed as such, and the sweep ends.
       points.push_back({{"value", sweep.values[i]}, {"status", "not run"}});
       continue;
     }
-    RunDescription point = description;
-    point.scenario = SweepPoint(description.scenario, i);
-    point.quiet = true;
-    const fs::path point_folder = folder / fmt::format("{}_{}", short_key, value_text);
-    fs::create_directory(point_folder);
-    fmt::print("[{}/{}] {} = {} -> {}\n", i + 1, sweep.values.size(), sweep.key, value_text,
-               point_folder.string());
-    std::fflush(stdout);  // a pipe (| tee) sees each point as it starts
-    const RecordedRun run = RecordRun(point, point_folder, make_stepper(point.scenario));
+    const RecordedRun& run = runs[i];
     points.push_back({{"value", sweep.values[i]},
-                      {"folder", point_folder.filename().string()},
+                      {"folder", point_folders[i].filename().string()},
                       {"status", run.completed ? "completed" : "aborted"},
                       {"trajectory_sha256", run.trajectory_sha256}});
     if (!run.completed) {
@@ -166,7 +214,7 @@ bool RunSweep(const RunDescription& description, const fs::path& folder,
                       fmt::format("{}: sweep of {} ({})", description.scenario.name, sweep.key,
                                   description.mode)};
     plot.arguments.insert(plot.arguments.end(), plot_runs.begin(), plot_runs.end());
-    if (RunPlotScript(plot)) {
+    if (plot_server->Draw(plot)) {
       json["plots"] = {figure + "_overlay.png"};
       fmt::print("plot: {}\n", (folder / (figure + "_overlay.png")).string());
     }

@@ -1,6 +1,6 @@
 #!/bin/bash
 # Fault-injection tests (ctest label `faults`): the real executables, killed, interrupted,
-# duplicated, mismatched, fed NaN, run side by side. README.md, "What happens when..." lists the cases and the
+# duplicated, mismatched, fed NaN, run side by side. docs/faults.md lists the cases and the
 # measured times.
 #   faults_test.sh BIN_DIR SCENARIO_DIR DOMAIN CASE [ARGS...]
 # Cases:
@@ -24,7 +24,7 @@
 #   shm N                 N crash runs in a row (private /dev/shm): no more Fast DDS files after N
 #                         than after one
 #   no_overwrite          an existing --out folder is refused (exit 2) and left untouched
-# Prints "measured: ..." lines (seconds) for README.md, "What happens when...". Every child is killed by the EXIT
+# Prints "measured: ..." lines (seconds) for docs/faults.md. Every child is killed by the EXIT
 # trap; every wait is bounded (the short sleeps below are polling slices of bounded waits).
 set -uo pipefail
 # shellcheck source=../lib/test_lib.sh
@@ -172,10 +172,11 @@ case $case_name in
     ;;
 
   sweep_signal)
-    # A DDS sweep: this kneecosim is each point's orchestrator and spawns its participants.
+    # A DDS sweep: this kneecosim is each point's orchestrator and spawns its participants
+    # (--jobs 1: one point at a time, so exactly one process per role to find).
     signal=$1
     log=$work/run.log
-    "$bin/kneecosim" run "$scenarios/sweep_fig8_a.toml" --set cosim.t_end=600 --no-plots \
+    "$bin/kneecosim" run "$scenarios/sweep_fig8_a.toml" --set cosim.t_end=600 --no-plots --jobs 1 \
       --out "$work/run" --domain "$domain" >"$log" 2>&1 &
     launcher=$!
     pids+=("$launcher")

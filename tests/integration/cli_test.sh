@@ -29,12 +29,24 @@ check "10001 rows" test "$(($(wc -l < a/trajectory.csv) - 1))" -eq 10001
 check "last row is t = 10" test "$(tail -1 a/trajectory.csv | cut -d, -f1)" = "10"
 check "no partial file left" test ! -e a/trajectory.csv.partial
 check "plot written" test -s a/trajectory.png
+check "plot is a PNG" test "$(head -c 8 a/trajectory.png | od -An -tx1 | tr -d ' \n')" = 89504e470d0a1a0a
+check "run.json lists the plot" grep -q '"plots_wall_time_s"' a/run.json
 check "run.json completed" grep -q '"status": "completed"' a/run.json
 sha=$(sha256sum a/trajectory.csv | cut -d' ' -f1)
 check "run.json has the CSV's SHA-256" grep -q "\"trajectory_sha256\": \"$sha\"" a/run.json
 for field in scenario_hash mode transport steps wall_time_s steps_per_second participants host pid; do
   check "run.json has $field" grep -q "\"$field\"" a/run.json
 done
+
+# kneecosim-plot (a run's plot): bad input is one line, exit 2, no PNG.
+set +e
+"$(dirname "$bin")/kneecosim-plot" --csv nope.csv --out nope.png 2> plot.err
+status=$?
+set -e
+check "kneecosim-plot bad input exits 2" test $status -eq 2
+check "kneecosim-plot bad input one line" test "$(wc -l < plot.err)" -eq 1
+check "kneecosim-plot bad input names the file" grep -q "nope.csv" plot.err
+check "kneecosim-plot bad input writes no PNG" test ! -e nope.png -a ! -e nope.png.partial
 
 # Determinism: a second run gives the same bytes.
 "$bin" run "$src/scenarios/paper.toml" --transport inproc --out b --no-plots > /dev/null
@@ -84,6 +96,7 @@ bad_case rtol "cosim.rtol" "$src/scenarios/paper.toml" --set cosim.rtol=0
 bad_case nonfinite "not finite" "$src/scenarios/paper.toml" --set model.x=inf
 bad_case kinematics "cosine" "$src/scenarios/paper.toml" --set crank.kinematics=oval
 bad_case bad_mode "--mode" "$src/scenarios/paper.toml" --mode fast
+bad_case bad_jobs "--jobs" "$src/scenarios/sweep_fig8_a.toml" --jobs 0
 
 # Issue 12, item 12: every range has a human bound; --domain abc is not a number; an
 # out-of-range double is not a string; --set is trimmed.
@@ -209,7 +222,7 @@ check "monolithic SIGTERM: run.json aborted" grep -q '"reason": "interrupted by 
 
 # Items 1, 15: a sweep, its stdout a file: each point's line arrives as it starts; SIGHUP ends
 # the sweep (no further point) with an aborted sweep run.json.
-"$bin" run "$src/scenarios/sweep_fig8_a.toml" --transport inproc --no-plots --out sweepsig --set cosim.t_end=600 > sweepsig.log 2> sweepsig.err &
+"$bin" run "$src/scenarios/sweep_fig8_a.toml" --transport inproc --no-plots --jobs 1 --out sweepsig --set cosim.t_end=600 > sweepsig.log 2> sweepsig.err &
 pid=$!
 pids+=("$pid")
 wait_for_text sweepsig.log "\[1/4\] model.a = 1 -> sweepsig/a_1" 30
@@ -248,12 +261,20 @@ check "run.json gives the reason" grep -q '"reason": "the solver could not integ
 # The monolithic reference and a sweep with its force-velocity table.
 "$bin" run "$src/scenarios/pedaling.toml" --mode monolithic --out mono --no-plots > /dev/null
 check "monolithic run.json" grep -q '"mode": "monolithic"' mono/run.json
-"$bin" run "$src/scenarios/sweep_fig8_a.toml" --transport inproc --out sweep --set cosim.t_end=4 --set cosim.step=0.002 > sweep.log
+"$bin" run "$src/scenarios/sweep_fig8_a.toml" --transport inproc --out sweep --jobs 2 --set cosim.t_end=4 --set cosim.step=0.002 > sweep.log
 check "sweep has one folder per value" test "$(ls -d sweep/a_* | wc -l)" -eq 4
 check "sweep table" test "$(wc -l < sweep/force_velocity.csv)" -eq 5
 check "sweep verdict printed" grep -q "falls monotonically\|does NOT fall" sweep.log
 check "a sweep of a: the paper's verdict" grep -q "(the paper's claim holds)" sweep.log
 check "sweep overlay plot" test -s sweep/fig8_overlay.png
+check "sweep point plots" test "$(ls sweep/a_*/trajectory.png | wc -l)" -eq 4
+# --jobs 2 (points at the same time) gives the bytes of a serial sweep, point by point.
+"$bin" run "$src/scenarios/sweep_fig8_a.toml" --transport inproc --out sweep_serial --jobs 1 --no-plots --set cosim.t_end=4 --set cosim.step=0.002 > /dev/null
+for point in sweep/a_*; do
+  check "--jobs 2 = --jobs 1: $point/trajectory.csv" cmp -s "$point/trajectory.csv" "sweep_serial/${point#sweep/}/trajectory.csv"
+done
+check "--jobs 2 = --jobs 1: force_velocity.csv" cmp -s sweep/force_velocity.csv sweep_serial/force_velocity.csv
+check "sweep run.json lists the points in order" test "$(grep -o '"folder": "a_[0-9]*"' sweep/run.json | tr -d '\n')" = '"folder": "a_1""folder": "a_2""folder": "a_5""folder": "a_10"'
 # Item 8: the paper's verdict only for J and a, and only when every point has a peak in its run.
 "$bin" run "$src/scenarios/sweep_fig6_x.toml" --transport inproc --out sweepx --no-plots --set cosim.t_end=6 --set cosim.step=0.002 > sweepx.log
 check "a sweep of x: what was measured" grep -q "left knee: peak |q'| .* as x grows" sweepx.log

@@ -432,7 +432,7 @@ struct DdsOrchestrator::Impl {
       auto wake_at = progress_deadline;
       if (options.pace > 0.0 && granted < last_step) {
         const double next_s =
-            static_cast<double>(granted + 2) * scenario.cosim.step_s / options.pace;
+            PacedWallTime(scenario, options.pace, granted + 1 + PaceGranularity(scenario));
         wake_at = std::min(wake_at, start + std::chrono::duration_cast<Clock::duration>(
                                                 std::chrono::duration<double>(next_s)));
         progress_deadline = std::max(progress_deadline, wake_at + Seconds(options.step_timeout_s));

@@ -10,10 +10,19 @@
 
 namespace kneecosim {
 
+std::int64_t PaceGranularity(const Scenario& scenario) {
+  return std::max<std::int64_t>(scenario.WindowSteps(), 64);
+}
+
 std::int64_t PacedGrant(const Scenario& scenario, double pace, double elapsed_s) {
   if (pace <= 0.0) return scenario.StepCount();
-  const double steps = std::floor(elapsed_s * pace / scenario.cosim.step_s);
-  return static_cast<std::int64_t>(std::min(steps, static_cast<double>(scenario.StepCount())));
+  const std::int64_t granularity = PaceGranularity(scenario);
+  const double steps = std::floor(elapsed_s * pace / scenario.cosim.step_s / granularity);
+  return std::min(static_cast<std::int64_t>(steps) * granularity, scenario.StepCount());
+}
+
+double PacedWallTime(const Scenario& scenario, double pace, std::int64_t steps) {
+  return static_cast<double>(steps) * scenario.cosim.step_s / pace;
 }
 
 SteppingStats RunInProcessCosim(const Scenario& scenario,
@@ -74,7 +83,8 @@ SteppingStats RunInProcessCosim(const Scenario& scenario,
     if (!progressed) {
       if (paced < last_step && granted == paced) {
         // Paced: wait for the next step's wall time.
-        const double next_s = static_cast<double>(granted + 2) * scenario.cosim.step_s / pace;
+        const double next_s =
+            PacedWallTime(scenario, pace, granted + 1 + PaceGranularity(scenario));
         std::this_thread::sleep_until(
             start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                         std::chrono::duration<double>(next_s)));

@@ -36,7 +36,12 @@ struct SteppingStats {
 
 /// At most `pace` simulated seconds per wall second (0: as fast as possible): how many steps may
 /// be taken `elapsed_s` after stepping started.
+/// Steps are granted in units of PaceGranularity (a window, at least 64 steps), so that a paced
+/// run sends one grant per unit, not one per step.
 std::int64_t PacedGrant(const Scenario& scenario, double pace, double elapsed_s);
+std::int64_t PaceGranularity(const Scenario& scenario);
+/// The wall time (s after stepping started) at which `steps` steps may have been taken.
+double PacedWallTime(const Scenario& scenario, double pace, std::int64_t steps);
 
 /// Runs the participants for scenario.StepCount() steps; every row goes to `sink`.
 /// `pace` as PacedGrant.

@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """Waveform iteration against per-step Jacobi (SPEC 3a): speed and accuracy, measured.
 
 Two tables and a plot, every figure from the runs of this invocation:

@@ -183,7 +183,13 @@ struct DdsOrchestrator::Impl {
   /// `role` has sent its states up to `step` (lock held).
   void Recorded(Role role, std::int64_t step) {
     auto& latest = latest_step[role];
+    // A later iteration of a window the role has sent before does not wake the main thread:
+    // the next window's first sample will (a role sends it only once the window converged),
+    // and so will the done messages at the end. Three wakes a window instead of three an
+    // iteration leave the two cores to the participants.
+    const bool newer = step > latest;
     latest = std::max(latest, step);
+    if (!newer) return;
     // Wake the main thread only once row `wake_row` is complete (samples of one writer arrive
     // in order): it regrants every half window, so it wakes once per half window, not three
     // times per step, leaving the two cores to the participants.

@@ -45,15 +45,8 @@ std::vector<Sample> LeftLegParticipant::Initialize(const WaveformStore&) {
   for (std::int64_t j = -scenario_.DelaySteps(); j < 0; ++j) {
     samples.emplace_back(MakeSample(j, initial.q_rad, initial.qdot_rad_s, 0.0));
   }
-  // q''(0), for the guess of window 0: the crank's initial state is the scenario's.
-  const model::PedalReference pedal = model::EvaluatePedalReference(
-      scenario_.crank, model::Side::kLeft, scenario_.initial.crank_theta_rad);
-  const double u =
-      plan_.crank_coupled()
-          ? model::CleatTorque(scenario_.crank, pedal.q_ref_rad,
-                               pedal.dq_ref_dtheta * scenario_.initial.crank_omega_rad_s,
-                               initial.q_rad, initial.qdot_rad_s)
-          : 0.0;
+  // q''(0), for the guess of window 0.
+  const double u = InitialCleatTorque(scenario_, plan_, model::Side::kLeft, initial);
   const double drive =
       scenario_.left_drive_gain * model::EvaluateTorqueDrive(scenario_.drive, 0.0).torque;
   samples.emplace_back(MakeSample(

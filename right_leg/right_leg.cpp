@@ -47,14 +47,7 @@ std::vector<Sample> RightLegParticipant::Initialize(const WaveformStore& inputs)
   const Sample* history = inputs.Converged(Role::kLeftLeg, -delay_steps_);
   if (history == nullptr) throw ProtocolError("right_leg: missing left_leg history sample");
   const LegState& left = std::get<LegState>(*history);
-  const model::PedalReference pedal = model::EvaluatePedalReference(
-      scenario_.crank, model::Side::kRight, scenario_.initial.crank_theta_rad);
-  const double u =
-      plan_.crank_coupled()
-          ? model::CleatTorque(scenario_.crank, pedal.q_ref_rad,
-                               pedal.dq_ref_dtheta * scenario_.initial.crank_omega_rad_s,
-                               initial.q_rad, initial.qdot_rad_s)
-          : 0.0;
+  const double u = InitialCleatTorque(scenario_, plan_, model::Side::kRight, initial);
   const double qddot = model::KneeAcceleration(scenario_.knee, initial.q_rad, initial.qdot_rad_s,
                                                scenario_.right_drive_gain * left.kink_torque, u);
   return {MakeSample(0, initial.q_rad, initial.qdot_rad_s, qddot,

@@ -18,6 +18,16 @@ void CheckFiniteState(Role role, std::int64_t step, double t_s, std::span<const 
   }
 }
 
+double InitialCleatTorque(const Scenario& scenario, const CouplingPlan& plan, model::Side side,
+                          const KneeInitial& knee) {
+  if (!plan.crank_coupled()) return 0.0;
+  const model::PedalReference pedal =
+      model::EvaluatePedalReference(scenario.crank, side, scenario.initial.crank_theta_rad);
+  return model::CleatTorque(scenario.crank, pedal.q_ref_rad,
+                            pedal.dq_ref_dtheta * scenario.initial.crank_omega_rad_s, knee.q_rad,
+                            knee.qdot_rad_s);
+}
+
 std::int64_t IntervalOf(const Scenario& scenario, const WindowSpan& span, double t_s) {
   const double offset = (t_s - scenario.TimeAt(span.first_step)) / scenario.cosim.step_s;
   const auto j = span.first_step + static_cast<std::int64_t>(std::floor(offset));

@@ -60,6 +60,12 @@ void IntegrateWindow(model::CvodeIntegrator& integrator, const Scenario& scenari
   }
 }
 
+/// u at t = 0 on knee `side` in its initial state, from the crank's initial state in the scenario
+/// (0 when the link's gain is zero): the knees' q''(0), which window 0's guess needs before any
+/// crank sample has been exchanged.
+double InitialCleatTorque(const Scenario& scenario, const CouplingPlan& plan, model::Side side,
+                          const KneeInitial& knee);
+
 /// The macro interval [t_j, t_j+1] of `span` that holds t (clamped to the window).
 std::int64_t IntervalOf(const Scenario& scenario, const WindowSpan& span, double t_s);
 

@@ -139,10 +139,11 @@ EOF
     ;;
 
   hz)
-    # Jacobi: one waveform sample per step, the per-step rate hz is made for.
-    start_run paper --set cosim.t_end=10 --set cosim.scheme=jacobi
+    # Jacobi: one waveform sample per step, the per-step rate hz is made for; paced (2x real
+    # time: 5 s) so that the run outlasts hz's two windows even on a loaded machine.
+    start_run paper --set cosim.t_end=10 --set cosim.scheme=jacobi --pace 2
     wait_until_stepping
-    "$inspect" hz kneecosim/crank/state --domain "$domain" --window 0.5 --count 2 \
+    "$inspect" hz kneecosim/crank/state --domain "$domain" --window 0.5 --count 2 --timeout 30 \
       >"$work/hz.out" 2>"$work/hz.log" || fail "hz exited non-zero"
     cat "$work/hz.out"
     [[ $(wc -l <"$work/hz.out") -eq 2 ]] || fail "hz --count 2 printed other than 2 lines"

@@ -80,7 +80,7 @@ struct DdsLaunch {
   std::vector<std::string> overrides;
   std::filesystem::path out_folder;  ///< already created (empty) by the caller
   DdsOptions options;                ///< run_id set
-  std::int64_t grant_lead = 0;     ///< 0: the orchestrator's default
+  std::int64_t grant_lead = 0;       ///< 0: the orchestrator's default
   bool no_plots = false;
 };
 

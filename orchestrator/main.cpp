@@ -156,8 +156,7 @@ int main(int argc, char** argv) {
       ->check(NumberAbove(0));
   app.add_option("--dds-transport", options.transport, kDdsTransportHelp)
       ->check(CLI::IsMember(DdsTransportChoices()));
-  app.add_option("--grant-lead", options.grant_lead,
-                 "Steps granted ahead of the last complete row")
+  app.add_option("--grant-lead", options.grant_lead, "Steps granted ahead of the last complete row")
       ->check(WholeNumberIn(1, 100000));
   app.add_flag("--no-plots", options.no_plots, "Skip the PNG plots");
   app.add_option("--pace", options.dds.pace,

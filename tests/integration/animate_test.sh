@@ -9,13 +9,9 @@ src=$2
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 cd "$work"
-passed=0
-failed=0
-check() {  # check NAME COMMAND...: runs a check, counts it
-  local name=$1
-  shift
-  if "$@"; then passed=$((passed + 1)); else echo "FAILED: $name"; failed=$((failed + 1)); fi
-}
+# check, check_summary (tests/lib/test_lib.sh)
+# shellcheck source=../lib/test_lib.sh
+source "$src/tests/lib/test_lib.sh"
 frames() { ffprobe -v error -count_frames -select_streams v:0 -show_entries stream=nb_read_frames -of csv=p=0 "$1"; }
 duration() { ffprobe -v error -show_entries format=duration -of csv=p=0 "$1"; }
 rate() { ffprobe -v error -select_streams v:0 -show_entries stream=r_frame_rate -of csv=p=0 "$1"; }
@@ -71,5 +67,4 @@ bad_case format_extension "needs a file name ending in .gif" cosine --format gif
 bad_case existing_out "exists already" cosine --out cosine.gif
 bad_case no_out_folder "no folder" cosine --out missing/x.mp4
 
-echo "animate: $passed passed, $failed failed"
-test "$failed" -eq 0
+check_summary animate

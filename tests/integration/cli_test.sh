@@ -5,7 +5,8 @@
 set -euo pipefail
 bin=$1
 src=$2
-# wait_for, wait_for_text, fail (tests/lib/test_lib.sh); the EXIT trap below replaces its cleanup.
+# wait_for, wait_for_text, fail, check (tests/lib/test_lib.sh); the EXIT trap below replaces its
+# cleanup.
 # shellcheck source=../lib/test_lib.sh
 source "$src/tests/lib/test_lib.sh"
 case_name=cli
@@ -13,13 +14,6 @@ work=$(mktemp -d)
 pids=()
 trap 'for pid in "${pids[@]}"; do kill -9 "$pid" 2>/dev/null || true; done; rm -rf "$work"' EXIT
 cd "$work"
-passed=0
-failed=0
-check() {  # check NAME COMMAND...: runs a check, counts it
-  local name=$1
-  shift
-  if "$@"; then passed=$((passed + 1)); else echo "FAILED: $name"; failed=$((failed + 1)); fi
-}
 
 # A full paper run and its outputs.
 "$bin" run "$src/scenarios/paper.toml" --transport inproc --out a > a.log
@@ -289,5 +283,4 @@ check "too short for a peak: cannot be judged" grep -q "the paper's claim cannot
 for f in fig2_kink_antikink fig3_soliton_antisoliton fig4_kink_soliton; do check "$f.png" test -s "figs/$f.png"; done
 check "run --help explains --set" sh -c "'$bin' run --help | grep -q -- '--set'"
 
-echo "cli: $passed passed, $failed failed"
-test "$failed" -eq 0
+check_summary cli

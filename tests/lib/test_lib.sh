@@ -53,3 +53,18 @@ wait_for_text() {
     sleep 0.02
   done
 }
+
+# Counted checks for the drivers that run many small checks and report at the end
+# (cli_test.sh, animate_test.sh, sweep_jobs_test.sh): `check NAME COMMAND...` runs COMMAND and
+# counts it; `check_summary LABEL` prints "LABEL: N passed, M failed" and fails if any failed.
+passed=0
+failed=0
+check() {
+  local name=$1
+  shift
+  if "$@"; then passed=$((passed + 1)); else echo "FAILED: $name"; failed=$((failed + 1)); fi
+}
+check_summary() {
+  echo "$1: $passed passed, $failed failed"
+  test "$failed" -eq 0
+}

@@ -10,13 +10,9 @@ domain=$3
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 cd "$work"
-passed=0
-failed=0
-check() {  # check NAME COMMAND...: runs a check, counts it
-  local name=$1
-  shift
-  if "$@"; then passed=$((passed + 1)); else echo "FAILED: $name"; failed=$((failed + 1)); fi
-}
+# check, check_summary (tests/lib/test_lib.sh)
+# shellcheck source=../lib/test_lib.sh
+source "$src/tests/lib/test_lib.sh"
 short=(--set cosim.t_end=0.5 --no-plots)
 "$bin" run "$src/scenarios/sweep_fig8_a.toml" --domain "$domain" --jobs 2 "${short[@]}" --out dds > dds.log
 "$bin" run "$src/scenarios/sweep_fig8_a.toml" --transport inproc --jobs 1 "${short[@]}" --out serial > /dev/null
@@ -28,5 +24,4 @@ for point in serial/a_*; do
 done
 check "force_velocity.csv identical" cmp -s serial/force_velocity.csv dds/force_velocity.csv
 check "every point its own run id" test "$(grep -ho '"run_id": "[^"]*"' dds/a_*/run.json | sort -u | wc -l)" -eq 4
-echo "sweep_jobs: $passed passed, $failed failed"
-test "$failed" -eq 0
+check_summary sweep_jobs

@@ -27,6 +27,7 @@
 #include "orchestrator/dds_run.h"
 #include "orchestrator/launcher.h"
 #include "orchestrator/output.h"
+#include "orchestrator/resume.h"
 #include "orchestrator/run_recorder.h"
 #include "orchestrator/stop_signals.h"
 #include "orchestrator/sweep.h"
@@ -54,6 +55,9 @@ struct RunOptions {
   std::string security_dir;
   std::string discovery_server;  ///< HOST:PORT, or "auto"
   int jobs = DefaultJobs();      ///< sweep points run at the same time
+  int restarts = 3;              ///< DDS: lost participants replaced (docs/faults.md)
+  double rejoin_timeout_s = 10.0;
+  double checkpoint_interval_s = 1.0;
 };
 
 int Run(const RunOptions& options) {
@@ -82,6 +86,8 @@ int Run(const RunOptions& options) {
   dds_options.transport = ParseDdsTransport(options.dds_transport);
   dds_options.join_timeout_s = options.join_timeout_s;
   dds_options.pace = options.pace;
+  dds_options.restarts = options.restarts;
+  dds_options.rejoin_timeout_s = options.rejoin_timeout_s;
   if (!options.run_id.empty()) ValidateRunId(options.run_id);
   dds_options.run_id = options.run_id.empty() ? MakeRunId() : options.run_id;
   // Multi-host options (docs/multihost.md): the four processes need every
@@ -111,6 +117,8 @@ int Run(const RunOptions& options) {
   description.mode = options.mode;
   description.transport = options.mode == "monolithic" ? "none" : options.transport;
   description.make_plots = !options.no_plots;
+  description.build_id = BuildId();
+  description.checkpoint_interval_s = options.checkpoint_interval_s;
   const auto make_stepper = [&](const Scenario& point, std::size_t point_index) {
     if (options.mode == "monolithic") return MonolithicStepper(point);
     if (dds) return LocalDdsStepper(point, dds_options, kDefaultGrantLead, point_index);
@@ -126,6 +134,7 @@ int Run(const RunOptions& options) {
     launch.out_folder = folder;
     launch.options = dds_options;
     launch.no_plots = options.no_plots;
+    launch.checkpoint_interval_s = options.checkpoint_interval_s;
     const int status = LaunchDdsRun(launch);
     std::error_code ignored;
     if (fs::is_empty(folder, ignored)) fs::remove(folder, ignored);  // the run never started
@@ -252,6 +261,44 @@ int main(int argc, char** argv) {
                   "HOST:PORT of a Fast DDS Discovery Server (server id 0) instead of multicast "
                   "discovery; `auto`: start one in this process on 127.0.0.1:" +
                       std::to_string(kAutoDiscoveryServerBasePort) + "+domain");
+  run->add_option("--restarts", run_options.restarts,
+                  "DDS: participant processes that die (kill -9, a crash) are started again, this "
+                  "many times per run, and every participant rolls back to the last checkpoint "
+                  "(docs/faults.md); 0: a lost participant aborts the run")
+      ->check(WholeNumberIn(0, 1000));
+  run->add_option("--rejoin-timeout", run_options.rejoin_timeout_s,
+                  "DDS: seconds the orchestrator waits for a lost participant's replacement")
+      ->check(NumberAbove(0));
+  run->add_option("--checkpoint-interval", run_options.checkpoint_interval_s,
+                  "Seconds between writes of the run folder's checkpoint file, which `kneecosim "
+                  "resume` goes on from (0: at every restart point, cosim.checkpoint_every)")
+      ->check(NumberAbove(0, true));
+
+  ResumeOptions resume_options;
+  CLI::App* resume = app.add_subcommand(
+      "resume",
+      "Go on with a run whose processes died (orchestrator killed, Ctrl-C, power cut) from its "
+      "folder's checkpoint, in-process or over DDS as it ran: the same bytes as a run that "
+      "never stopped");
+  resume->add_option("run_dir", resume_options.folder, "The run's output folder")->required();
+  resume->add_option("--domain", resume_options.domain, "DDS domain id (default: the run's)")
+      ->check(WholeNumberIn(0, 232));
+  resume->add_option("--join-timeout", resume_options.join_timeout_s,
+                     "Seconds the orchestrator waits for the three participants")
+      ->check(NumberAbove(0));
+  resume->add_option("--restarts", resume_options.restarts,
+                     "As for run: participant restarts allowed from here on")
+      ->check(WholeNumberIn(0, 1000));
+  resume->add_option("--rejoin-timeout", resume_options.rejoin_timeout_s,
+                     "As for run: seconds to wait for a lost participant's replacement")
+      ->check(NumberAbove(0));
+  resume->add_option("--checkpoint-interval", resume_options.checkpoint_interval_s,
+                     "As for run: seconds between writes of the checkpoint file")
+      ->check(NumberAbove(0, true));
+  resume->add_option("--pace", resume_options.pace,
+                     "At most this many simulated seconds per wall second")
+      ->check(CLI::PositiveNumber);
+  resume->add_flag("--no-plots", resume_options.no_plots, "Skip the PNG plots");
 
   std::string figures_out;
   double figures_t_end = 10.0, figures_x_max = 10.0;
@@ -279,6 +326,10 @@ int main(int argc, char** argv) {
     if (animate_action) return animate_action();
     if (dashboard_action) return dashboard_action();
     if (run->parsed()) return Run(run_options);
+    if (resume->parsed()) {
+      InstallStopSignalHandlers();
+      return ResumeRun(resume_options);
+    }
     if (figures->parsed()) {
       if (figures_out.empty())
         throw ConfigError("--out \"\": an empty folder name; give a new folder");

@@ -148,6 +148,14 @@ const std::vector<KeySpec>& Keys() {
        [](const Value& v) { return Num(v) >= 1 && Num(v) <= 1000 && Num(v) == std::floor(Num(v)); },
        [](Scenario& s, const Value& v) { s.cosim.max_iterations = static_cast<int>(Num(v)); },
        [](const Scenario& s) -> Value { return static_cast<double>(s.cosim.max_iterations); }},
+      {"cosim", "checkpoint_every", Kind::kNumber,
+       "a whole number of macro steps >= 0, a multiple of the window (0: one window, or tau / "
+       "step for jacobi)",
+       [](const Value& v) { return Num(v) >= 0 && Num(v) <= 1e9 && Num(v) == std::floor(Num(v)); },
+       [](Scenario& s, const Value& v) {
+         s.cosim.checkpoint_every = static_cast<std::int64_t>(Num(v));
+       },
+       [](const Scenario& s) -> Value { return static_cast<double>(s.cosim.checkpoint_every); }},
   };
   return keys;
 }
@@ -360,6 +368,12 @@ void ValidateTogether(const Scenario& s, const std::string& source) {
   }
   if (steps > 1e9) {
     Fail(source, "cosim.t_end / cosim.step", fmt::format("{}", steps), "at most 1e9 steps");
+  }
+  if (s.cosim.checkpoint_every % s.WindowSteps() != 0) {
+    Fail(source, "cosim.checkpoint_every", fmt::format("{}", s.cosim.checkpoint_every),
+         fmt::format("must be a multiple of the window, {} steps (window starts are the only "
+                     "exact restart points); 0 checkpoints every window",
+                     s.WindowSteps()));
   }
 }
 

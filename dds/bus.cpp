@@ -294,8 +294,101 @@ Role FromWire(RoleId role) {
                   static_cast<int>(role)));
 }
 
-void ToWire(const Waveform& waveform, const std::string& run_id, LegWaveformMsg& message) {
+namespace {
+
+void ToPoint(const LegState& state, LegPoint& point) {
+  point.step(state.step);
+  point.q_rad(state.q_rad);
+  point.qdot_rad_s(state.qdot_rad_s);
+  point.qddot_rad_s2(state.qddot_rad_s2);
+  point.drive_torque(state.drive_torque);
+  point.kink_torque(state.kink_torque);
+  point.kink_torque_rate(state.kink_torque_rate);
+}
+
+void ToPoint(const CrankState& state, CrankPoint& point) {
+  point.step(state.step);
+  point.theta_rad(state.theta_rad);
+  point.omega_rad_s(state.omega_rad_s);
+  point.alpha_rad_s2(state.alpha_rad_s2);
+  point.q_ref_rad({state.q_ref_rad[0], state.q_ref_rad[1]});
+  point.q_ref_rate_rad_s({state.q_ref_rate_rad_s[0], state.q_ref_rate_rad_s[1]});
+}
+
+LegState FromPoint(Role role, const LegPoint& point) {
+  return LegState{role,
+                  point.step(),
+                  point.q_rad(),
+                  point.qdot_rad_s(),
+                  point.qddot_rad_s2(),
+                  point.drive_torque(),
+                  point.kink_torque(),
+                  point.kink_torque_rate()};
+}
+
+CrankState FromPoint(const CrankPoint& point) {
+  return CrankState{point.step(),
+                    point.theta_rad(),
+                    point.omega_rad_s(),
+                    point.alpha_rad_s2(),
+                    {point.q_ref_rad()[0], point.q_ref_rad()[1]},
+                    {point.q_ref_rate_rad_s()[0], point.q_ref_rate_rad_s()[1]}};
+}
+
+}  // namespace
+
+void ToWire(const RestartPoint& restart, const std::string& run_id, std::int32_t epoch,
+            const std::array<WriterId, 3>& roster, RollbackMsg& message) {
   SetRunId(message.run_id(), run_id);
+  message.epoch(epoch);
+  message.window(restart.window);
+  message.step(restart.step);
+  for (const Role role : kAllRoles) {
+    const WriterId& writer = roster[static_cast<std::size_t>(role)];
+    std::copy(writer.begin(), writer.end(),
+              message.roster().begin() + static_cast<std::size_t>(role) * writer.size());
+  }
+  message.left_leg().clear();
+  message.right_leg().clear();
+  message.crank().clear();
+  for (const Sample& sample : restart.samples) {
+    if (const auto* leg = std::get_if<LegState>(&sample)) {
+      auto& points = leg->role == Role::kLeftLeg ? message.left_leg() : message.right_leg();
+      points.emplace_back();
+      ToPoint(*leg, points.back());
+    } else {
+      message.crank().emplace_back();
+      ToPoint(std::get<CrankState>(sample), message.crank().back());
+    }
+  }
+}
+
+RestartPoint FromWire(const RollbackMsg& message) {
+  RestartPoint restart{message.window(), message.step(), {}};
+  for (const LegPoint& point : message.left_leg()) {
+    restart.samples.emplace_back(FromPoint(Role::kLeftLeg, point));
+  }
+  for (const LegPoint& point : message.right_leg()) {
+    restart.samples.emplace_back(FromPoint(Role::kRightLeg, point));
+  }
+  for (const CrankPoint& point : message.crank()) restart.samples.emplace_back(FromPoint(point));
+  return restart;
+}
+
+std::array<WriterId, 3> RosterFromWire(const std::array<std::uint8_t, 36>& wire) {
+  std::array<WriterId, 3> roster{};
+  for (const Role r : kAllRoles) {
+    auto& writer = roster[static_cast<std::size_t>(r)];
+    const auto first = wire.begin() + static_cast<std::size_t>(r) * writer.size();
+    std::copy(first, first + writer.size(), writer.begin());
+  }
+  return roster;
+}
+
+void ToWire(const Waveform& waveform, const std::string& run_id, std::int32_t epoch,
+            LegWaveformMsg& message) {
+  SetRunId(message.run_id(), run_id);
+  message.epoch(epoch);
   message.window(waveform.window);
   message.iteration(waveform.iteration);
   message.role(ToWire(waveform.role));
@@ -303,34 +396,21 @@ void ToWire(const Waveform& waveform, const std::string& run_id, LegWaveformMsg&
   auto& points = message.points();
   points.resize(waveform.points.size());
   for (std::size_t i = 0; i < points.size(); ++i) {
-    const auto& state = std::get<LegState>(waveform.points[i]);
-    LegPoint& point = points[i];
-    point.step(state.step);
-    point.q_rad(state.q_rad);
-    point.qdot_rad_s(state.qdot_rad_s);
-    point.qddot_rad_s2(state.qddot_rad_s2);
-    point.drive_torque(state.drive_torque);
-    point.kink_torque(state.kink_torque);
-    point.kink_torque_rate(state.kink_torque_rate);
+    ToPoint(std::get<LegState>(waveform.points[i]), points[i]);
   }
 }
 
-void ToWire(const Waveform& waveform, const std::string& run_id, CrankWaveformMsg& message) {
+void ToWire(const Waveform& waveform, const std::string& run_id, std::int32_t epoch,
+            CrankWaveformMsg& message) {
   SetRunId(message.run_id(), run_id);
+  message.epoch(epoch);
   message.window(waveform.window);
   message.iteration(waveform.iteration);
   message.residual(waveform.residual);
   auto& points = message.points();
   points.resize(waveform.points.size());
   for (std::size_t i = 0; i < points.size(); ++i) {
-    const auto& state = std::get<CrankState>(waveform.points[i]);
-    CrankPoint& point = points[i];
-    point.step(state.step);
-    point.theta_rad(state.theta_rad);
-    point.omega_rad_s(state.omega_rad_s);
-    point.alpha_rad_s2(state.alpha_rad_s2);
-    point.q_ref_rad({state.q_ref_rad[0], state.q_ref_rad[1]});
-    point.q_ref_rate_rad_s({state.q_ref_rate_rad_s[0], state.q_ref_rate_rad_s[1]});
+    ToPoint(std::get<CrankState>(waveform.points[i]), points[i]);
   }
 }
 
@@ -339,9 +419,7 @@ Waveform FromWire(const LegWaveformMsg& message) {
       FromWire(message.role()), message.window(), message.iteration(), message.residual(), {}};
   waveform.points.reserve(message.points().size());
   for (const LegPoint& point : message.points()) {
-    waveform.points.emplace_back(LegState{
-        waveform.role, point.step(), point.q_rad(), point.qdot_rad_s(), point.qddot_rad_s2(),
-        point.drive_torque(), point.kink_torque(), point.kink_torque_rate()});
+    waveform.points.emplace_back(FromPoint(waveform.role, point));
   }
   return waveform;
 }
@@ -349,15 +427,7 @@ Waveform FromWire(const LegWaveformMsg& message) {
 Waveform FromWire(const CrankWaveformMsg& message) {
   Waveform waveform{Role::kCrank, message.window(), message.iteration(), message.residual(), {}};
   waveform.points.reserve(message.points().size());
-  for (const CrankPoint& point : message.points()) {
-    waveform.points.emplace_back(
-        CrankState{point.step(),
-                   point.theta_rad(),
-                   point.omega_rad_s(),
-                   point.alpha_rad_s2(),
-                   {point.q_ref_rad()[0], point.q_ref_rad()[1]},
-                   {point.q_ref_rate_rad_s()[0], point.q_ref_rate_rad_s()[1]}});
-  }
+  for (const CrankPoint& point : message.points()) waveform.points.emplace_back(FromPoint(point));
   return waveform;
 }
 

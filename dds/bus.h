@@ -29,6 +29,7 @@
 #include "idl/kneecosimPubSubTypes.h"
 #include "model/errors.h"
 #include "runtime/messages.h"
+#include "runtime/restart_point.h"
 #include "runtime/scenario.h"
 
 namespace kneecosim::dds_internal {
@@ -47,6 +48,7 @@ inline constexpr const char* kRightLegStateTopic = "kneecosim/right_leg/state";
 inline constexpr const char* kCrankStateTopic = "kneecosim/crank/state";
 inline constexpr const char* kDoneTopic = "kneecosim/done";
 inline constexpr const char* kAbortTopic = "kneecosim/abort";
+inline constexpr const char* kRollbackTopic = "kneecosim/rollback";
 
 /// The state topic a role writes: its waveforms (read by the other participants and the
 /// orchestrator).
@@ -84,6 +86,8 @@ inline constexpr EndpointQos kHandshakeQos{false, 16};
 inline constexpr EndpointQos kDoneQos{true, 1};
 /// Abort: every one delivered.
 inline constexpr EndpointQos kAbortQos{false, 0};
+/// Rollback: only the latest counts; durable, so that a replacement that matches late has it.
+inline constexpr EndpointQos kRollbackQos{true, 1};
 
 /// The GUID prefix of a DDS entity: the DomainParticipant (one per process) it belongs to. Fast
 /// DDS's instance handle of a publication or subscription is the entity's GUID (prefix, then
@@ -337,9 +341,17 @@ RoleId ToWire(Role role);
 Role FromWire(RoleId role);
 
 /// A leg's waveform (every point a LegState of `waveform.role`) on the wire, and back.
-void ToWire(const Waveform& waveform, const std::string& run_id, LegWaveformMsg& message);
+void ToWire(const Waveform& waveform, const std::string& run_id, std::int32_t epoch,
+            LegWaveformMsg& message);
 /// The crank's waveform on the wire, and back.
-void ToWire(const Waveform& waveform, const std::string& run_id, CrankWaveformMsg& message);
+void ToWire(const Waveform& waveform, const std::string& run_id, std::int32_t epoch,
+            CrankWaveformMsg& message);
+/// A restart point with the epoch and roster every participant goes on with, and back.
+void ToWire(const RestartPoint& restart, const std::string& run_id, std::int32_t epoch,
+            const std::array<WriterId, 3>& roster, RollbackMsg& message);
+RestartPoint FromWire(const RollbackMsg& message);
+/// The roster of a grant or rollback (the participant of each role, indexed by Role).
+std::array<WriterId, 3> RosterFromWire(const std::array<std::uint8_t, 36>& wire);
 Waveform FromWire(const LegWaveformMsg& message);
 Waveform FromWire(const CrankWaveformMsg& message);
 

@@ -48,6 +48,11 @@ struct DdsOptions {
   double step_timeout_s = 10.0;
   /// Orchestrator: at most this many simulated seconds per wall second (0: as fast as it goes).
   double pace = 0.0;
+  /// Orchestrator: participants lost during a run that may be replaced (docs/faults.md); every
+  /// participant then rolls back to the last restart point. 0: a lost participant aborts the run.
+  int restarts = 3;
+  /// Orchestrator: how long to wait for a lost participant's replacement before aborting.
+  double rejoin_timeout_s = 10.0;
   /// DDS Security folder (`kneecosim security init DIR`); empty: security off. With it, the
   /// process authenticates as `identity`, its topics are access-controlled and every RTPS
   /// message is encrypted; data-sharing is off (it would hand samples over unencrypted).
@@ -83,7 +88,7 @@ void ValidateSecurityOptions(const DdsOptions& options);
 inline constexpr int kAutoDiscoveryServerBasePort = 11900;
 
 /// Version of the wire protocol (equals WIRE_PROTOCOL_VERSION in idl/kneecosim.idl).
-inline constexpr std::uint32_t kProtocolVersion = 2;
+inline constexpr std::uint32_t kProtocolVersion = 3;
 
 /// Identifies the build (kneecosim version, git commit, IDL hash): the orchestrator refuses a
 /// participant of another build, whose numbers could differ in the last bit.

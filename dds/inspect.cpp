@@ -173,7 +173,7 @@ Decoded Decode(const AnnounceAckMsg& m) {
           {{Text("run_id", GetRunId(m.run_id())), Integer("step", m.step()),
             Text("role", RoleText(m.role())), Text("host", m.host().to_string()),
             Integer("pid", m.pid()), Boolean("accepted", m.accepted()),
-            Text("reason", m.reason().to_string())}}};
+            Integer("epoch", m.epoch()), Text("reason", m.reason().to_string())}}};
 }
 
 Decoded Decode(const RunConfigMsg& m) {
@@ -196,10 +196,10 @@ Decoded Decode(const ReadyMsg& m) {
 }
 
 /// Participant `index` of a grant's roster as Fast DDS prints a GUID prefix ("01.0f.a3...").
-std::string RosterEntry(const StepGrantMsg& m, std::size_t index) {
+std::string RosterEntry(const std::array<std::uint8_t, 36>& roster, std::size_t index) {
   std::vector<std::string> bytes;
   for (std::size_t i = 0; i < 12; ++i)
-    bytes.push_back(fmt::format("{:02x}", m.roster()[index * 12 + i]));
+    bytes.push_back(fmt::format("{:02x}", roster[index * 12 + i]));
   return fmt::format("{}", fmt::join(bytes, "."));
 }
 
@@ -209,16 +209,33 @@ Decoded Decode(const StepGrantMsg& m) {
       m.granted_until_step(),
       "",
       {{Text("run_id", GetRunId(m.run_id())), Integer("granted_until_step", m.granted_until_step()),
-        Text("roster_left_leg", RosterEntry(m, 0)), Text("roster_right_leg", RosterEntry(m, 1)),
-        Text("roster_crank", RosterEntry(m, 2))}}};
+        Text("roster_left_leg", RosterEntry(m.roster(), 0)),
+        Text("roster_right_leg", RosterEntry(m.roster(), 1)),
+        Text("roster_crank", RosterEntry(m.roster(), 2)), Integer("epoch", m.epoch())}}};
+}
+
+/// A rollback: one row; the samples it carries are counted, not listed.
+Decoded Decode(const RollbackMsg& m) {
+  return {GetRunId(m.run_id()),
+          m.step(),
+          "",
+          {{Text("run_id", GetRunId(m.run_id())), Integer("epoch", m.epoch()),
+            Integer("window", m.window()), Integer("step", m.step()),
+            Text("roster_left_leg", RosterEntry(m.roster(), 0)),
+            Text("roster_right_leg", RosterEntry(m.roster(), 1)),
+            Text("roster_crank", RosterEntry(m.roster(), 2)),
+            Integer("left_leg_samples", static_cast<std::int64_t>(m.left_leg().size())),
+            Integer("right_leg_samples", static_cast<std::int64_t>(m.right_leg().size())),
+            Integer("crank_samples", static_cast<std::int64_t>(m.crank().size()))}}};
 }
 
 Row LegRow(const std::string& run_id, std::int64_t window, std::int64_t iteration, double residual,
-           const std::string& role, const LegPoint& p) {
+           std::int64_t epoch, const std::string& role, const LegPoint& p) {
   return {Text("run_id", run_id),
           Integer("window", window),
           Integer("iteration", iteration),
           Number("residual", residual),
+          Integer("epoch", epoch),
           Integer("step", p.step()),
           Text("role", role),
           Number("q_rad", p.q_rad()),
@@ -230,11 +247,12 @@ Row LegRow(const std::string& run_id, std::int64_t window, std::int64_t iteratio
 }
 
 Row CrankRow(const std::string& run_id, std::int64_t window, std::int64_t iteration,
-             double residual, const CrankPoint& p) {
+             double residual, std::int64_t epoch, const CrankPoint& p) {
   return {Text("run_id", run_id),
           Integer("window", window),
           Integer("iteration", iteration),
           Number("residual", residual),
+          Integer("epoch", epoch),
           Integer("step", p.step()),
           Number("theta_rad", p.theta_rad()),
           Number("omega_rad_s", p.omega_rad_s()),
@@ -250,7 +268,7 @@ Decoded Decode(const LegWaveformMsg& m) {
   Decoded decoded{GetRunId(m.run_id()), -1, RoleText(m.role()), {}};
   for (const LegPoint& p : m.points()) {
     decoded.rows.push_back(
-        LegRow(decoded.run_id, m.window(), m.iteration(), m.residual(), decoded.role, p));
+        LegRow(decoded.run_id, m.window(), m.iteration(), m.residual(), m.epoch(), decoded.role, p));
     decoded.step = p.step();
   }
   return decoded;
@@ -259,7 +277,8 @@ Decoded Decode(const LegWaveformMsg& m) {
 Decoded Decode(const CrankWaveformMsg& m) {
   Decoded decoded{GetRunId(m.run_id()), -1, "crank", {}};
   for (const CrankPoint& p : m.points()) {
-    decoded.rows.push_back(CrankRow(decoded.run_id, m.window(), m.iteration(), m.residual(), p));
+    decoded.rows.push_back(
+        CrankRow(decoded.run_id, m.window(), m.iteration(), m.residual(), m.epoch(), p));
     decoded.step = p.step();
   }
   return decoded;
@@ -271,7 +290,8 @@ Decoded Decode(const StepDoneMsg& m) {
           RoleText(m.role()),
           {{Text("run_id", GetRunId(m.run_id())), Integer("step", m.step()),
             Text("role", RoleText(m.role())), Integer("foreign_samples", m.foreign_samples()),
-            Integer("unknown_writer_samples", m.unknown_writer_samples())}}};
+            Integer("unknown_writer_samples", m.unknown_writer_samples()),
+            Integer("epoch", m.epoch())}}};
 }
 
 Decoded Decode(const AbortMsg& m) {
@@ -357,7 +377,7 @@ constexpr TopicSpec Spec(const char* name, EndpointQos qos, bool per_step) {
 }
 
 /// The one topic -> type table (README.md, "Over DDS").
-const std::array<TopicSpec, 10> kTopicTable = {{
+const std::array<TopicSpec, 11> kTopicTable = {{
     Spec<RunConfigMsgPubSubType>(kConfigTopic, kConfigQos, false),
     Spec<AnnounceMsgPubSubType>(kAnnounceTopic, kHandshakeQos, false),
     Spec<AnnounceAckMsgPubSubType>(kAnnounceAckTopic, kHandshakeQos, false),
@@ -368,6 +388,7 @@ const std::array<TopicSpec, 10> kTopicTable = {{
     Spec<CrankWaveformMsgPubSubType>(kCrankStateTopic, kStateQos, true),
     Spec<StepDoneMsgPubSubType>(kDoneTopic, kDoneQos, false),
     Spec<AbortMsgPubSubType>(kAbortTopic, kAbortQos, false),
+    Spec<RollbackMsgPubSubType>(kRollbackTopic, kRollbackQos, false),
 }};
 
 const TopicSpec* FindTopic(const std::string& name) {

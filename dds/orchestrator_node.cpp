@@ -9,6 +9,7 @@
 #include <mutex>
 #include <optional>
 #include <set>
+#include <tuple>
 
 #include "config/scenario_loader.h"
 #include "dds/bus.h"
@@ -26,6 +27,9 @@ constexpr std::chrono::milliseconds kDoneTimeout{5000};
 /// Two of the participants' announce resend periods (200 ms): every participant already on the
 /// domain announces within it (README "What happens when...", duplicate role).
 constexpr std::chrono::milliseconds kRosterSettle{400};
+/// A second process of a role during the run is answered only after this long: a restarted
+/// participant can announce before its predecessor's lease (kParticipantLease) has run out.
+constexpr std::chrono::milliseconds kReplacementGrace{2500};
 
 std::chrono::milliseconds Seconds(double seconds) {
   return std::chrono::milliseconds(static_cast<std::int64_t>(seconds * 1000.0));
@@ -57,6 +61,7 @@ struct DdsOrchestrator::Impl {
         ack_writer(domain, kAnnounceAckTopic, kHandshakeQos, Notifier()),
         grant_writer(domain, kGrantTopic, kGrantQos, Notifier()),
         abort_writer(domain, kAbortTopic, kAbortQos),
+        rollback_writer(domain, kRollbackTopic, kRollbackQos),
         announce_reader(
             domain, kAnnounceTopic, kHandshakeQos,
             [this](const AnnounceMsg& m, const WriterId& w) { OnAnnounce(m, w); },
@@ -136,7 +141,7 @@ struct DdsOrchestrator::Impl {
 
   void OnDone(const StepDoneMsg& m) {
     std::lock_guard lock(mutex);
-    if (!OursLocked(m.run_id())) return;
+    if (!OursLocked(m.run_id()) || m.epoch() != epoch) return;
     done.insert(FromWire(m.role()));
     participants_ignored[FromWire(m.role())] =
         IgnoredSamples{m.foreign_samples(), m.unknown_writer_samples()};
@@ -167,6 +172,7 @@ struct DdsOrchestrator::Impl {
       return;
     }
     if (UnknownWriterLocked(waveform.role, writer)) return;
+    if (m.epoch() != epoch) return;  // computed before the latest rollback: void
     const Role role = waveform.role;
     const std::int64_t last = waveform.points.empty() ? -1 : StepOf(waveform.points.back());
     inbox.push_back(std::move(waveform));
@@ -187,7 +193,8 @@ struct DdsOrchestrator::Impl {
     // the next window's first sample will (a role sends it only once the window converged),
     // and so will the done messages at the end. Three wakes a window instead of three an
     // iteration leave the two cores to the participants.
-    const bool newer = step > latest;
+    // The last window has no next one: each of its iterations may be the converged one.
+    const bool newer = step > latest || step >= scenario.StepCount();
     latest = std::max(latest, step);
     if (!newer) return;
     // Wake the main thread only once row `wake_row` is complete (samples of one writer arrive
@@ -204,8 +211,9 @@ struct DdsOrchestrator::Impl {
   const Reader<LegWaveformMsgPubSubType>* LegReader(Role role) const {
     return role == Role::kLeftLeg ? &left_reader : &right_reader;
   }
-  /// A joined participant whose record writer left before it was done (lock held).
-  std::optional<Role> LostParticipant() const {
+  /// The joined participants whose state writer left before they were done (lock held).
+  std::vector<Role> LostParticipants() const {
+    std::vector<Role> lost;
     for (const auto& [role, participant] : joined) {
       // A participant whose last sample is in has nothing more to give: its exit is no loss.
       const auto latest = latest_step.find(role);
@@ -215,25 +223,35 @@ struct DdsOrchestrator::Impl {
       const ParticipantId& process = accepted_writers.at(role);
       const bool left = role == Role::kCrank ? crank_reader.WriterLeft(process)
                                              : LegReader(role)->WriterLeft(process);
-      if (left) return role;
+      if (left) lost.push_back(role);
     }
-    return std::nullopt;
+    return lost;
+  }
+
+  /// Throws on a stop request or a participant's abort (lock held).
+  void ThrowIfStopped() const {
+    if (stop_reason) throw ProtocolError(*stop_reason);
+    if (abort_reason) throw ProtocolError(*abort_reason);
+  }
+
+  /// "lost left_leg (host pid 12): it left or was silent ...; last complete trajectory row: ..."
+  std::string LostMessage(Role lost) const {
+    const JoinedParticipant& p = joined.at(lost);
+    const std::string last_row = complete_rows > 0
+                                     ? fmt::format("step {} (t = {} s)", complete_rows - 1,
+                                                   scenario.TimeAt(complete_rows - 1))
+                                     : std::string("none (the run had not started)");
+    return fmt::format(
+        "lost {} ({}): it left or was silent for its {} ms lease (it exited or was killed); "
+        "last complete trajectory row: {}",
+        RoleName(lost), Describe(p.host, p.pid), kParticipantLease.count(), last_row);
   }
 
   void ThrowIfOver() const {
-    if (stop_reason) throw ProtocolError(*stop_reason);
-    if (abort_reason) throw ProtocolError(*abort_reason);
-    if (const auto lost = LostParticipant()) {
-      const JoinedParticipant& p = joined.at(*lost);
-      const std::string last_row = complete_rows > 0
-                                       ? fmt::format("step {} (t = {} s)", complete_rows - 1,
-                                                     scenario.TimeAt(complete_rows - 1))
-                                       : std::string("none (the run had not started)");
-      throw ProtocolError(fmt::format(
-          "lost {} ({}): it left or was silent for its {} ms lease (it exited or was killed); "
-          "last complete trajectory row: {}; run {} stopped",
-          RoleName(*lost), Describe(p.host, p.pid), kParticipantLease.count(), last_row,
-          options.run_id));
+    ThrowIfStopped();
+    if (const std::vector<Role> lost = LostParticipants(); !lost.empty()) {
+      throw ProtocolError(
+          fmt::format("{}; run {} stopped", LostMessage(lost.front()), options.run_id));
     }
   }
 
@@ -245,13 +263,30 @@ struct DdsOrchestrator::Impl {
     ack.host(a.host);
     ack.pid(static_cast<std::int32_t>(a.pid));
     ack.accepted(accepted);
+    ack.epoch(join_epoch);
     ack.reason(reason.substr(0, 1000));
     ack_writer.Write(ack);
   }
 
   /// Answers announces (lock NOT held). While joining, a refused participant fails the run;
   /// once stepping, a late duplicate is only refused.
-  void HandleAnnouncements(std::deque<Announcement> pending, bool joining) {
+  /// While rejoining, the roles whose replacement is accepted (every other role's announce is
+  /// refused, and the run goes on).
+  enum class Phase { kJoining, kStepping, kRejoining };
+
+  /// A refusal during the run: said on stderr and kept for run.json.
+  void RefuseLate(const Announcement& a, const std::string& reason) {
+    Acknowledge(a, false, reason);
+    fmt::print(stderr, "kneecosim-orchestrator: refused {} ({}): {}\n", RoleName(a.role),
+               Describe(a.host, a.pid), reason);
+    refused.push_back({{"role", RoleName(a.role)},
+                       {"host", a.host},
+                       {"pid", a.pid},
+                       {"reason", reason}});
+  }
+
+  void HandleAnnouncements(std::deque<Announcement> pending, Phase phase) {
+    const bool joining = phase == Phase::kJoining;
     std::optional<std::string> failure;
     for (const Announcement& a : pending) {
       const std::string who = fmt::format("{} ({})", RoleName(a.role), Describe(a.host, a.pid));
@@ -259,12 +294,16 @@ struct DdsOrchestrator::Impl {
         const std::string reason = fmt::format(
             "{} speaks protocol {} (build {}), the orchestrator of run {} protocol {} (build {})",
             who, a.protocol_version, a.build_id, options.run_id, kProtocolVersion, BuildId());
-        Acknowledge(a, false, reason);
-        if (joining && !failure) failure = reason;
+        if (joining) {
+          Acknowledge(a, false, reason);
+          if (!failure) failure = reason;
+        } else {
+          RefuseLate(a, reason);
+        }
         continue;
       }
       const auto it = joined.find(a.role);
-      if (it == joined.end() && joining) {
+      if (it == joined.end() && (joining || phase == Phase::kRejoining)) {
         joined.emplace(a.role, JoinedParticipant{a.role, a.host, a.pid});
         {
           std::lock_guard lock(mutex);
@@ -280,8 +319,18 @@ struct DdsOrchestrator::Impl {
         const std::string reason =
             fmt::format("two {} participants for run {}: {} and {}; exactly one per role",
                         RoleName(a.role), options.run_id, first, Describe(a.host, a.pid));
-        Acknowledge(a, false, reason);
-        if (joining && !failure) failure = reason + "; the run does not start";
+        if (joining) {
+          Acknowledge(a, false, reason);
+          if (!failure) failure = reason + "; the run does not start";
+        } else if (options.restarts > 0 &&
+                   Clock::now() < first_heard.try_emplace({a.role, a.host, a.pid}, Clock::now())
+                                          .first->second +
+                                      kReplacementGrace) {
+          // Maybe the replacement of a participant that died a moment ago, before its lease
+          // ran out: not answered yet; it announces again and is taken once the loss is seen.
+        } else {
+          RefuseLate(a, reason + "; the run goes on with the first");
+        }
       }
     }
     if (failure) throw ProtocolError(*failure);
@@ -324,7 +373,8 @@ struct DdsOrchestrator::Impl {
     return "";
   }
 
-  std::vector<JoinedParticipant> Join() {
+  std::vector<JoinedParticipant> Join(bool resume) {
+    if (resume) epoch = join_epoch = 1;  // everyone starts from the rollback Step publishes
     const auto deadline = Clock::now() + Seconds(options.join_timeout_s);
     std::unique_lock lock(mutex);
     while (true) {
@@ -332,7 +382,7 @@ struct DdsOrchestrator::Impl {
       pending.swap(announces);
       if (!pending.empty()) {
         lock.unlock();
-        HandleAnnouncements(std::move(pending), true);
+        HandleAnnouncements(std::move(pending), Phase::kJoining);
         lock.lock();
         continue;
       }
@@ -363,10 +413,19 @@ struct DdsOrchestrator::Impl {
     return participants;
   }
 
+  /// The roster of the current epoch (lock NOT held).
+  std::array<WriterId, 3> Roster() {
+    std::lock_guard lock(mutex);
+    std::array<WriterId, 3> roster{};
+    for (const Role role : kAllRoles) roster[static_cast<std::size_t>(role)] = accepted_writers.at(role);
+    return roster;
+  }
+
   void Grant(std::int64_t until_step) {
     StepGrantMsg grant;
     SetRunId(grant.run_id(), options.run_id);
     grant.granted_until_step(until_step);
+    grant.epoch(epoch);
     {
       std::lock_guard lock(mutex);
       for (const Role role : kAllRoles) {
@@ -379,21 +438,143 @@ struct DdsOrchestrator::Impl {
     ++grants;
   }
 
-  SteppingStats Step(const RowSink& sink, const ProgressCallback& progress) {
+  /// Every participant goes on from `point` in a new epoch: the rollback, then its first grant
+  /// (lock NOT held). Waveforms of earlier epochs are void from now on.
+  void PublishRollback(const RestartPoint& point, std::int32_t new_epoch) {
+    {
+      std::lock_guard lock(mutex);
+      epoch = new_epoch;
+      inbox.clear();
+      latest_step.clear();
+      done.clear();
+    }
+    ToWire(point, options.run_id, new_epoch, Roster(), rollback_message);
+    rollback_writer.Write(rollback_message);
+  }
+
+  /// Replaces the lost participants (lock held on entry and exit): waits for a process of each
+  /// lost role to announce (refusing any other), to be ready and matched, then rolls every
+  /// participant back to the newest restart point. Throws ProtocolError when the restarts are
+  /// used up or no replacement came within options.rejoin_timeout_s.
+  void Rejoin(std::unique_lock<std::mutex>& lock, std::vector<Role> lost,
+              const RecorderCheckpoint* checkpoint, std::int64_t granted,
+              nlohmann::ordered_json& extra) {
+    const auto detected = Clock::now();
+    const auto unix_now = [] {
+      return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch())
+          .count();
+    };
+    const double detected_unix_s = unix_now();
+    const std::int64_t reached = complete_rows - 1;
+    struct Replaced {
+      Role role;
+      JoinedParticipant before;
+      std::string loss;  ///< LostMessage at the time
+    };
+    std::vector<Replaced> replaced;
+    const auto take = [&](const std::vector<Role>& roles) {
+      for (const Role role : roles) {
+        if (restarts_used >= options.restarts) {
+          throw ProtocolError(fmt::format(
+              "{}; it was not replaced: {} of {} restarts used (--restarts); run {} stopped",
+              LostMessage(role), restarts_used, options.restarts, options.run_id));
+        }
+        ++restarts_used;
+        const std::string loss = LostMessage(role);
+        fmt::print(stderr,
+                   "kneecosim-orchestrator: {}; waiting up to {} s for a new {} (restart {} of "
+                   "{})\n",
+                   loss, options.rejoin_timeout_s, RoleName(role), restarts_used,
+                   options.restarts);
+        replaced.push_back({role, joined.at(role), loss});
+        joined.erase(role);
+      }
+    };
+    take(lost);
+    join_epoch = epoch + 1;
+    const auto deadline = detected + Seconds(options.rejoin_timeout_s);
+    auto keepalive = Clock::now();
+    while (true) {
+      std::deque<Announcement> pending;
+      pending.swap(announces);
+      if (!pending.empty()) {
+        lock.unlock();
+        HandleAnnouncements(std::move(pending), Phase::kRejoining);
+        lock.lock();
+        continue;
+      }
+      ThrowIfStopped();
+      // A survivor may be lost meanwhile too: it is replaced in the same rollback.
+      // (Lost roles are out of `joined`: a role reported here is a new loss, a replacement too.)
+      if (const std::vector<Role> more = LostParticipants(); !more.empty()) {
+        take(more);
+        continue;
+      }
+      if (JoinMissing().empty()) break;
+      const auto now = Clock::now();
+      if (now >= deadline) {
+        throw ProtocolError(fmt::format(
+            "{}; no replacement was ready within {} s (--rejoin-timeout): {}; run {} stopped",
+            replaced.front().loss, options.rejoin_timeout_s, JoinMissing(), options.run_id));
+      }
+      if (now >= keepalive) {
+        // The survivors wait: the grant, resent, tells them the orchestrator is still there.
+        lock.unlock();
+        Grant(granted);
+        lock.lock();
+        keepalive = now + std::chrono::milliseconds(500);
+      }
+      const std::uint64_t seen = events;
+      changed.wait_until(lock, std::min(deadline, keepalive),
+                         [&] { return events != seen || stop_reason || abort_reason; });
+    }
+    lock.unlock();
+    const RestartPoint point = checkpoint != nullptr ? checkpoint->point : RestartPoint{-1, -1, {}};
+    PublishRollback(point, join_epoch);
+    const double seconds = std::chrono::duration<double>(Clock::now() - detected).count();
+    if (!extra.contains("restarts")) extra["restarts"] = nlohmann::ordered_json::array();
+    for (const Replaced& r : replaced) {
+      const JoinedParticipant& after = joined.at(r.role);
+      extra["restarts"].push_back({{"role", RoleName(r.role)},
+                                   {"host_before", r.before.host},
+                                   {"pid_before", r.before.pid},
+                                   {"host_after", after.host},
+                                   {"pid_after", after.pid},
+                                   {"epoch", join_epoch},
+                                   {"rolled_back_to_step", std::max<std::int64_t>(point.step, 0)},
+                                   {"last_row_before", reached},
+                                   {"steps_lost", reached - std::max<std::int64_t>(point.step, 0)},
+                                   {"seconds_lost", seconds},
+                                   {"detected_unix_s", detected_unix_s},
+                                   {"rolled_back_unix_s", unix_now()}});
+      fmt::print(stderr,
+                 "kneecosim-orchestrator: {} replaced by {}: every participant rolled back to "
+                 "step {} ({:.2f} s after the loss)\n",
+                 RoleName(r.role), Describe(after.host, after.pid),
+                 std::max<std::int64_t>(point.step, 0), seconds);
+    }
+    lock.lock();
+  }
+
+  SteppingStats Step(const StepIo& io, nlohmann::ordered_json& extra) {
     const std::int64_t step_count = scenario.StepCount();
     const std::int64_t last_step = step_count - 1;
     const CouplingPlan plan(scenario);
-    WindowRecorder recorder(scenario, plan, sink);
+    auto recorder =
+        std::make_unique<WindowRecorder>(scenario, plan, io.sink, io.checkpoint, io.resume);
+    const std::int64_t first = io.resume != nullptr ? io.resume->point.step : 0;
+    if (io.resume != nullptr) PublishRollback(io.resume->point, epoch);
     // Grant at least three windows ahead: a participant that reads only converged windows (the
     // right leg on the tau link) may work a window behind the others.
     const std::int64_t lead = std::max(grant_lead, 3 * scenario.WindowSteps());
-    const auto start = Clock::now();
+    auto start = Clock::now();
+    std::int64_t paced_from = first;  // pacing counts from the step stepping (re)started at
     const auto paced = [&](std::int64_t wanted) {
       if (options.pace <= 0.0) return wanted;
       const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
-      return std::min(wanted, PacedGrant(scenario, options.pace, elapsed) - 1);
+      return std::min(wanted, paced_from + PacedGrant(scenario, options.pace, elapsed) - 1);
     };
-    std::int64_t granted = paced(std::min(lead - 1, last_step));
+    std::int64_t granted = paced(std::min(first + lead - 1, last_step));
     Grant(granted);
     std::int64_t reported = 0;
     auto progress_deadline = Clock::now() + Seconds(options.step_timeout_s);
@@ -407,16 +588,16 @@ struct DdsOrchestrator::Impl {
       std::deque<Announcement> pending;
       pending.swap(announces);
       lock.unlock();
-      const std::int64_t before = recorder.next_row();
-      const int iteration_before = recorder.iteration();
-      for (const Waveform& waveform : arrived) recorder.Add(waveform);
+      const std::int64_t before = recorder->next_row();
+      const int iteration_before = recorder->iteration();
+      for (const Waveform& waveform : arrived) recorder->Add(waveform);
       arrived.clear();
-      if (!pending.empty()) HandleAnnouncements(std::move(pending), false);
-      const std::int64_t next = recorder.next_row();
-      if (next != before || recorder.iteration() != iteration_before) {
+      if (!pending.empty()) HandleAnnouncements(std::move(pending), Phase::kStepping);
+      const std::int64_t next = recorder->next_row();
+      if (next != before || recorder->iteration() != iteration_before) {
         progress_deadline = Clock::now() + Seconds(options.step_timeout_s);
       }
-      if (recorder.done()) break;
+      if (recorder->done()) break;
       // Keep the grant `lead` steps ahead of the last complete row; regrant every half lead so
       // the grant costs one sample per lead/2 steps.
       if (granted < last_step && next - 1 + lead / 2 >= granted) {
@@ -426,19 +607,39 @@ struct DdsOrchestrator::Impl {
           Grant(granted);
         }
       }
-      if (progress && (next - reported >= 256 || next > step_count)) {
+      if (io.progress && (next - reported >= 256 || next > step_count)) {
         reported = next;
-        progress({std::max<std::int64_t>(next - 1, 0), recorder.window(), recorder.iteration()});
+        io.progress(
+            {std::max<std::int64_t>(next - 1, 0), recorder->window(), recorder->iteration()});
       }
       lock.lock();
-      complete_rows = next;
-      ThrowIfOver();
+      complete_rows = std::max(complete_rows, next);
+      ThrowIfStopped();
+      if (std::vector<Role> lost = LostParticipants(); !lost.empty()) {
+        if (options.restarts <= 0) ThrowIfOver();
+        // Roll back to the newest restart point the recorder passed (t = 0 if none yet).
+        const RecorderCheckpoint* latest = recorder->latest_checkpoint();
+        const std::optional<RecorderCheckpoint> checkpoint =
+            latest != nullptr ? std::optional<RecorderCheckpoint>(*latest) : std::nullopt;
+        Rejoin(lock, std::move(lost), checkpoint ? &*checkpoint : nullptr, granted, extra);
+        lock.unlock();
+        recorder = std::make_unique<WindowRecorder>(scenario, plan, io.sink, io.checkpoint,
+                                                    checkpoint ? &*checkpoint : nullptr);
+        const std::int64_t from = checkpoint ? checkpoint->point.step : 0;
+        start = Clock::now();
+        paced_from = from;
+        granted = paced(std::min(from + lead - 1, last_step));
+        Grant(granted);
+        progress_deadline = Clock::now() + Seconds(options.step_timeout_s);
+        lock.lock();
+        continue;
+      }
       wake_row = granted < last_step ? std::max(next, granted - lead / 2 + 1) : step_count;
       // Paced: wake up for the next grant's wall time as well.
       auto wake_at = progress_deadline;
       if (options.pace > 0.0 && granted < last_step) {
-        const double next_s =
-            PacedWallTime(scenario, options.pace, granted + 1 + PaceGranularity(scenario));
+        const double next_s = PacedWallTime(scenario, options.pace,
+                                            granted + 1 - paced_from + PaceGranularity(scenario));
         wake_at = std::min(wake_at, start + std::chrono::duration_cast<Clock::duration>(
                                                 std::chrono::duration<double>(next_s)));
         progress_deadline = std::max(progress_deadline, wake_at + Seconds(options.step_timeout_s));
@@ -451,14 +652,17 @@ struct DdsOrchestrator::Impl {
           inbox.empty() && Clock::now() >= progress_deadline) {
         throw ProtocolError(fmt::format("no progress for {} s in run {}: {}",
                                         options.step_timeout_s, options.run_id,
-                                        recorder.Missing()));
+                                        recorder->Missing()));
       }
     }
     const std::chrono::duration<double> elapsed = Clock::now() - start;
-    if (progress) progress({step_count, recorder.window(), recorder.iteration()});
-    const SchemeStats scheme_stats = recorder.stats();
+    if (io.progress) io.progress({step_count, recorder->window(), recorder->iteration()});
+    const SchemeStats scheme_stats = recorder->stats();
+    if (!refused.empty()) extra["refused_participants"] = refused;
 
-    // Every row is in; the participants' done only confirms they ended their loop.
+    // Every row is in: the participants may leave (a grant of step_count says so). Their done
+    // only confirms they ended their loop.
+    Grant(step_count);
     lock.lock();
     changed.wait_until(lock, Clock::now() + kDoneTimeout, [&] { return done.size() == 3; });
     if (done.size() != 3) {
@@ -470,7 +674,7 @@ struct DdsOrchestrator::Impl {
                  "kneecosim-orchestrator: warning: every row recorded, but no done from {}\n",
                  fmt::join(missing, ", "));
     }
-    return {step_count, elapsed.count(), scheme_stats};
+    return {step_count, elapsed.count(), scheme_stats, first};
   }
 
   void Abort(const std::string& reason) {
@@ -503,6 +707,12 @@ struct DdsOrchestrator::Impl {
   const std::int64_t grant_lead;
   std::map<Role, JoinedParticipant> joined;  // main thread only
   std::int64_t grants = 0;                   // main thread only
+  std::int32_t join_epoch = 0;               // main thread only: the epoch acknowledgements name
+  int restarts_used = 0;                     // main thread only
+  nlohmann::ordered_json refused = nlohmann::ordered_json::array();  // main thread only
+  /// When each process announcing a role already taken was first heard (main thread only).
+  std::map<std::tuple<Role, std::string, std::int64_t>, Clock::time_point> first_heard;
+  RollbackMsg rollback_message;              // main thread only (reused: up to 180 kB)
 
   // Shared with the listener threads, guarded by `mutex`.
   mutable std::mutex mutex;
@@ -520,6 +730,7 @@ struct DdsOrchestrator::Impl {
   std::int64_t unknown_writer_samples = 0;
   std::map<Role, WriterId> accepted_writers;  // the DDS participant of each joined process
   std::int64_t complete_rows = 0;             // trajectory rows recorded (steps 0..n-1)
+  std::int32_t epoch = 0;                     // waveforms of other epochs are void
   Clock::time_point last_accept{}, last_announce_match{};  // for the roster's settle period
 
   // DDS entities: declared after the state their listeners touch, so they are destroyed first.
@@ -528,6 +739,7 @@ struct DdsOrchestrator::Impl {
   Writer<AnnounceAckMsgPubSubType> ack_writer;
   Writer<StepGrantMsgPubSubType> grant_writer;
   Writer<AbortMsgPubSubType> abort_writer;
+  Writer<RollbackMsgPubSubType> rollback_writer;
   Reader<AnnounceMsgPubSubType> announce_reader;
   Reader<ReadyMsgPubSubType> ready_reader;
   Reader<StepDoneMsgPubSubType> done_reader;
@@ -546,17 +758,17 @@ DdsOrchestrator::DdsOrchestrator(const DdsOptions& options, const Scenario& scen
 
 DdsOrchestrator::~DdsOrchestrator() = default;
 
-std::vector<JoinedParticipant> DdsOrchestrator::Join() {
+std::vector<JoinedParticipant> DdsOrchestrator::Join(bool resume) {
   try {
-    return impl_->Join();
+    return impl_->Join(resume);
   } catch (const std::exception& error) {
     impl_->Abort(error.what());
     throw;
   }
 }
 
-SteppingStats DdsOrchestrator::Step(const RowSink& sink, const ProgressCallback& progress) {
-  return impl_->Step(sink, progress);
+SteppingStats DdsOrchestrator::Step(const StepIo& io, nlohmann::ordered_json& extra) {
+  return impl_->Step(io, extra);
 }
 
 void DdsOrchestrator::Abort(const std::string& reason) { impl_->Abort(reason); }

@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "dds/dds_options.h"
 #include "runtime/lockstep.h"
 #include "runtime/scenario.h"
@@ -51,14 +53,18 @@ class DdsOrchestrator {
   DdsOrchestrator& operator=(const DdsOrchestrator&) = delete;
 
   /// Waits up to options.join_timeout_s for exactly one participant of each role, ready and
-  /// matched. Throws ProtocolError naming the missing roles, a duplicate role (both processes),
+  /// matched (with `resume`, they are told to start from the rollback Step publishes). Throws ProtocolError naming the missing roles, a duplicate role (both processes),
   /// or a participant of another protocol version or build, after publishing an abort with that
   /// reason (and refusing every announce still unanswered).
-  std::vector<JoinedParticipant> Join();
+  std::vector<JoinedParticipant> Join(bool resume = false);
 
-  /// Steps the run (after Join): every row, in step order, to `sink`. Throws ProtocolError on a
-  /// participant's abort, a lost participant, or no progress for options.step_timeout_s.
-  SteppingStats Step(const RowSink& sink, const ProgressCallback& progress);
+  /// Steps the run (after Join): every row, in step order, to io.sink, from io.resume if set
+  /// (then every participant starts from its rollback). A lost participant is replaced up to
+  /// options.restarts times: the orchestrator waits options.rejoin_timeout_s for a process of
+  /// its role to announce, then every participant rolls back to the newest restart point; each
+  /// restart is listed in extra["restarts"]. Throws ProtocolError on a participant's abort, a
+  /// lost participant not replaced, or no progress for options.step_timeout_s.
+  SteppingStats Step(const StepIo& io, nlohmann::ordered_json& extra);
 
   /// Tells every participant the run is over (bounded wait for acknowledgement; never throws).
   void Abort(const std::string& reason);

@@ -65,6 +65,17 @@ std::vector<Role> OtherRoles(Role role) {
 }  // namespace
 
 struct DdsParticipantNode::Impl : ParticipantEndpoint {
+  /// A received waveform with the epoch it was computed in and its writer.
+  struct Unverified {
+    std::int32_t epoch = 0;
+    Waveform waveform;
+    WriterId writer{};
+  };
+  /// The newest rollback not taken yet by the main thread.
+  struct Rollback {
+    std::int32_t epoch = 0;
+    RestartPoint point;
+  };
   Impl(Role role_in, const DdsOptions& options_in)
       : role(role_in),
         options(options_in),
@@ -82,7 +93,11 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
         grant_reader(
             domain, kGrantTopic, kGrantQos, [this](const StepGrantMsg& m) { OnGrant(m); },
             Notifier()),
-        abort_reader(domain, kAbortTopic, kAbortQos, [this](const AbortMsg& m) { OnAbort(m); }) {
+        abort_reader(domain, kAbortTopic, kAbortQos, [this](const AbortMsg& m) { OnAbort(m); }),
+        rollback_reader(
+            domain, kRollbackTopic, kRollbackQos,
+            [this](const RollbackMsg& m, const WriterId& writer) { OnRollback(m, writer); },
+            Notifier()) {
     if (role == Role::kCrank) {
       crank_writer = std::make_unique<Writer<CrankWaveformMsgPubSubType>>(domain, StateTopic(role),
                                                                           kStateQos, Notifier());
@@ -149,6 +164,7 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
       if (m.accepted()) {
         run_id = ack_run;
         orchestrator = writer;
+        start_epoch = m.epoch();
       }
     }
     changed.notify_all();
@@ -167,20 +183,38 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
       ++foreign_samples;
       return;
     }
-    granted_until_step = std::max(granted_until_step, m.granted_until_step());
-    if (!roster) {
-      roster.emplace();
-      for (const Role r : kAllRoles) {
-        auto& writer = (*roster)[static_cast<std::size_t>(r)];
-        const auto first = m.roster().begin() + static_cast<std::size_t>(r) * writer.size();
-        std::copy(first, first + writer.size(), writer.begin());
+    ++grant_samples;  // a sign of life, even when it grants nothing new (a rejoin is under way)
+    auto [it, inserted] = grants.try_emplace(m.epoch(), m.granted_until_step());
+    it->second = std::max(it->second, m.granted_until_step());
+    if (!rosters.contains(m.epoch())) SetRosterLocked(m.epoch(), RosterFromWire(m.roster()));
+    changed.notify_all();
+  }
+
+  /// The roster of `epoch` is known (lock held): the samples of that epoch held until now are
+  /// kept if they come from the run's own writers.
+  void SetRosterLocked(std::int32_t epoch, const std::array<WriterId, 3>& roster) {
+    rosters[epoch] = roster;
+    std::vector<Unverified> unverified;
+    unverified.swap(unverified_samples);
+    for (Unverified& sample : unverified) {
+      if (sample.epoch == epoch) {
+        AcceptLocked(std::move(sample));
+      } else {
+        unverified_samples.push_back(std::move(sample));
       }
-      // Samples that came before the roster: keep those of the run's own writers.
-      std::vector<std::pair<Waveform, WriterId>> unverified;
-      unverified.swap(unverified_samples);
-      for (auto& [waveform, writer] : unverified) AcceptLocked(std::move(waveform), writer);
-      changed.notify_all();
     }
+  }
+
+  void OnRollback(const RollbackMsg& m, const WriterId& writer) {
+    std::lock_guard lock(mutex);
+    if (run_id.empty() || GetRunId(m.run_id()) != run_id || !orchestrator ||
+        writer != *orchestrator) {
+      ++foreign_samples;
+      return;
+    }
+    if (pending_rollback && pending_rollback->epoch >= m.epoch()) return;
+    pending_rollback = Rollback{m.epoch(), FromWire(m)};
+    SetRosterLocked(m.epoch(), RosterFromWire(m.roster()));
     changed.notify_all();
   }
 
@@ -201,29 +235,30 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
       ++foreign_samples;
       return;
     }
-    Waveform waveform;
+    Unverified sample{message.epoch(), {}, writer};
     try {
-      waveform = FromWire(message);
+      sample.waveform = FromWire(message);
     } catch (const ProtocolError&) {
       ++unknown_writer_samples;  // an enumerator this build does not know
       return;
     }
-    if (!roster) {
-      // Before the first grant the run's writers are not known yet: hold the sample.
-      unverified_samples.emplace_back(std::move(waveform), writer);
+    if (sample.epoch < epoch) return;  // computed before a rollback: void
+    if (!rosters.contains(sample.epoch)) {
+      // Before the grant (or rollback) of its epoch the run's writers are not known: hold it.
+      unverified_samples.push_back(std::move(sample));
       return;
     }
-    AcceptLocked(std::move(waveform), writer);
+    AcceptLocked(std::move(sample));
   }
 
   /// A waveform of this run (lock held): into the inbox if its writer is the accepted
-  /// participant of its role, else ignored and counted.
-  void AcceptLocked(Waveform waveform, const WriterId& writer) {
-    if ((*roster)[static_cast<std::size_t>(waveform.role)] != writer) {
+  /// participant of its role in its epoch, else ignored and counted.
+  void AcceptLocked(Unverified sample) {
+    if (rosters.at(sample.epoch)[static_cast<std::size_t>(sample.waveform.role)] != sample.writer) {
       ++unknown_writer_samples;
       return;
     }
-    inbox.push_back(std::move(waveform));
+    inbox.push_back(std::move(sample));
     changed.notify_all();
   }
 
@@ -323,6 +358,9 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
       if (reader->matched() < 1) return fmt::format("reader of {} has no writer", reader->topic());
     }
     if (grant_reader.matched() < 1) return fmt::format("reader of {} has no writer", kGrantTopic);
+    if (rollback_reader.matched() < 1) {
+      return fmt::format("reader of {} has no writer", kRollbackTopic);
+    }
     if (ready_writer.matched() < 1) return fmt::format("writer of {} has no reader", kReadyTopic);
     // Counts can be met by an observer or by another run's orchestrator on the domain: the
     // endpoints towards the orchestrator must have matched the one that accepted us.
@@ -335,6 +373,9 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
       if (!grant_reader.MatchedWith(*orchestrator)) {
         return fmt::format("reader of {} has not matched the orchestrator", kGrantTopic);
       }
+      if (!rollback_reader.MatchedWith(*orchestrator)) {
+        return fmt::format("reader of {} has not matched the orchestrator", kRollbackTopic);
+      }
       if (!ready_writer.MatchedWith(*orchestrator)) {
         return fmt::format("writer of {} has not matched the orchestrator", kReadyTopic);
       }
@@ -345,9 +386,9 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
   /// Once the roster is known (lock held): the first state endpoint that has not matched the
   /// run's own peer, or "". State is VOLATILE: published before the peer's reader matched, it
   /// would be lost to it.
-  std::string UnmatchedPeers() const {
+  std::string UnmatchedPeers(std::int32_t roster_epoch) const {
     for (const Role reader : Readers()) {
-      const ParticipantId& peer = (*roster)[static_cast<std::size_t>(reader)];
+      const ParticipantId& peer = rosters.at(roster_epoch)[static_cast<std::size_t>(reader)];
       const bool matched =
           leg_writer ? leg_writer->MatchedWith(peer) : crank_writer->MatchedWith(peer);
       if (!matched) {
@@ -356,7 +397,7 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
       }
     }
     for (const Role input : plan->HeardRoles(role)) {
-      const ParticipantId& peer = (*roster)[static_cast<std::size_t>(input)];
+      const ParticipantId& peer = rosters.at(roster_epoch)[static_cast<std::size_t>(input)];
       const bool matched = input == Role::kCrank ? crank_reader->MatchedWith(peer)
                                                  : leg_readers.at(input)->MatchedWith(peer);
       if (!matched) {
@@ -386,7 +427,9 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
     ready.role(ToWire(role));
     ready.host(host);
     ready.pid(pid);
-    while (granted_until_step < -1) {
+    // A replacement (or a resumed run's participant) starts at the epoch of its acknowledgement,
+    // from that epoch's rollback (AwaitChange takes it first).
+    while (!grants.contains(start_epoch)) {
       ThrowIfOver();
       if (Clock::now() >= deadline) {
         throw ProtocolError(
@@ -397,17 +440,24 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
       ready_writer.Write(ready);
       lock.lock();
       changed.wait_until(lock, std::min(deadline, Clock::now() + kResendPeriod), [&] {
-        return granted_until_step >= -1 || stop_reason || abort_reason || OrchestratorLost();
+        return grants.contains(start_epoch) || stop_reason || abort_reason || OrchestratorLost();
       });
     }
-    // The first grant brought the roster: publish no state before the run's own peers matched.
-    while (!UnmatchedPeers().empty()) {
+    AwaitPeersLocked(lock, "started", start_epoch);
+  }
+
+  /// The grant (or rollback) of the current epoch brought its roster: publishes no state
+  /// before the run's own peers matched (lock held).
+  void AwaitPeersLocked(std::unique_lock<std::mutex>& lock, const char* what,
+                        std::int32_t roster_epoch) {
+    const auto deadline = Clock::now() + Seconds(options.join_timeout_s);
+    while (!UnmatchedPeers(roster_epoch).empty()) {
       ThrowIfOver();
       if (changed.wait_until(lock, deadline) == std::cv_status::timeout &&
-          !UnmatchedPeers().empty()) {
+          !UnmatchedPeers(roster_epoch).empty()) {
         throw ProtocolError(fmt::format(
-            "{}: run {} started but not every peer of the roster matched within {} s: {}",
-            RoleName(role), run_id, options.join_timeout_s, UnmatchedPeers()));
+            "{}: run {} {} but not every peer of the roster matched within {} s: {}",
+            RoleName(role), run_id, what, options.join_timeout_s, UnmatchedPeers(roster_epoch)));
       }
     }
   }
@@ -416,33 +466,75 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
 
   void Publish(const Waveform& waveform) override {
     if (waveform.role == Role::kCrank) {
-      ToWire(waveform, run_id, crank_message);
+      ToWire(waveform, run_id, epoch, crank_message);
       crank_writer->Write(crank_message);
     } else {
-      ToWire(waveform, run_id, leg_message);
+      ToWire(waveform, run_id, epoch, leg_message);
       leg_writer->Write(leg_message);
     }
     if (!waveform.points.empty()) last_published_step = StepOf(waveform.points.back());
   }
 
-  std::int64_t AwaitChange(
+  /// The grant of the current epoch (lock held; -2: none yet).
+  std::int64_t GrantLocked() const {
+    const auto it = grants.find(epoch);
+    return it == grants.end() ? -2 : it->second;
+  }
+
+  EndpointChange AwaitChange(
       WaveformStore& store,
       const std::function<std::string(std::int64_t granted)>& waiting) override {
-    const auto deadline = Clock::now() + Seconds(options.step_timeout_s);
-    std::vector<Waveform> arrived;
+    auto deadline = Clock::now() + Seconds(options.step_timeout_s);
+    std::uint64_t seen_grant_samples = grant_samples;
+    std::vector<Unverified> arrived;
     std::unique_lock lock(mutex);
     while (true) {
       ThrowIfOver();
-      if (!inbox.empty() || granted_until_step != seen_grant) {
-        arrived.swap(inbox);
-        seen_grant = granted_until_step;
+      if (pending_rollback && pending_rollback->epoch > epoch) {
+        // Every participant goes back to the restart point: what was computed since is void.
+        EndpointChange change;
+        epoch = pending_rollback->epoch;
+        change.restart = std::move(pending_rollback->point);
+        pending_rollback.reset();
+        std::erase_if(inbox, [&](const Unverified& sample) { return sample.epoch < epoch; });
+        std::erase_if(unverified_samples,
+                      [&](const Unverified& sample) { return sample.epoch < epoch; });
+        ++rollbacks;
+        AwaitPeersLocked(lock, "rolled back", epoch);
+        seen_grant = GrantLocked();
+        change.granted = seen_grant;
+        return change;
+      }
+      // A replacement does nothing before its rollback: what it hears of earlier epochs (the
+      // durable grant among them) is not its run any more.
+      const bool rolled_back = epoch >= start_epoch;
+      const bool news = std::any_of(inbox.begin(), inbox.end(),
+                                    [&](const Unverified& sample) { return sample.epoch == epoch; });
+      if (rolled_back && (news || GrantLocked() != seen_grant)) {
+        for (Unverified& sample : inbox) {
+          if (sample.epoch == epoch) arrived.push_back(std::move(sample));
+        }
+        // Later epochs wait for their rollback; earlier ones are void.
+        std::erase_if(inbox, [&](const Unverified& sample) { return sample.epoch <= epoch; });
+        seen_grant = GrantLocked();
         lock.unlock();
-        for (const Waveform& waveform : arrived) store.Insert(waveform);
-        return seen_grant;
+        for (const Unverified& sample : arrived) store.Insert(sample.waveform);
+        return {seen_grant, std::nullopt};
+      }
+      if (grant_samples != seen_grant_samples) {
+        // The orchestrator is there (it resends its grant while a participant rejoins).
+        seen_grant_samples = grant_samples;
+        deadline = Clock::now() + Seconds(options.step_timeout_s);
       }
       const bool woken = changed.wait_until(lock, deadline, [&] {
-        return !inbox.empty() || granted_until_step != seen_grant || stop_reason || abort_reason ||
-               OrchestratorLost();
+        const bool usable =
+            epoch >= start_epoch &&
+            (GrantLocked() != seen_grant ||
+             std::any_of(inbox.begin(), inbox.end(),
+                         [&](const Unverified& sample) { return sample.epoch == epoch; }));
+        return usable || grant_samples != seen_grant_samples ||
+               (pending_rollback && pending_rollback->epoch > epoch) || stop_reason ||
+               abort_reason || OrchestratorLost();
       });
       if (woken) continue;
       throw ProtocolError(fmt::format("{}: waited {} s in run {} for {}", RoleName(role),
@@ -487,20 +579,27 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
   std::optional<Acknowledgement> acknowledgement;
   std::map<std::string, ReceivedConfig> configs;
   std::string run_id;
-  std::int64_t granted_until_step = -2;
+  /// The greatest grant of each epoch, and how many grant samples came (signs of life).
+  std::map<std::int32_t, std::int64_t> grants;
+  std::uint64_t grant_samples = 0;
   std::optional<std::string> abort_reason, stop_reason;
-  std::vector<Waveform> inbox;
+  std::vector<Unverified> inbox;
+  std::optional<Rollback> pending_rollback;
+  std::int32_t start_epoch = 0;  ///< from the acknowledgement
+  /// The epoch the main thread works in (written by it under the lock; read by the listeners).
+  std::int32_t epoch = 0;
+  std::int64_t rollbacks = 0;
   std::int64_t foreign_samples = 0;
   std::int64_t unknown_writer_samples = 0;
-  /// The accepted participant of each role (from the first grant), indexed by Role.
-  std::optional<std::array<WriterId, 3>> roster;
+  /// The accepted participant of each role in each epoch (from its grant or rollback).
+  std::map<std::int32_t, std::array<WriterId, 3>> rosters;
   /// The participant of the orchestrator that accepted this process (from its acknowledgement).
   std::optional<ParticipantId> orchestrator;
-  std::vector<std::pair<Waveform, WriterId>> unverified_samples;
+  std::vector<Unverified> unverified_samples;
   std::optional<CouplingPlan> plan;  ///< from the run's scenario (main thread, before stepping)
   // Main thread only.
   std::int64_t last_published_step = -1;
-  std::int64_t seen_grant = -2;  ///< the grant AwaitChange last returned
+  std::int64_t seen_grant = -2;  ///< the grant of the epoch AwaitChange last returned
   LegWaveformMsg leg_message;    ///< reused: a waveform sample is up to 1001 points
   CrankWaveformMsg crank_message;
 
@@ -517,6 +616,7 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
   Reader<RunConfigMsgPubSubType> config_reader;
   Reader<StepGrantMsgPubSubType> grant_reader;
   Reader<AbortMsgPubSubType> abort_reader;
+  Reader<RollbackMsgPubSubType> rollback_reader;
   std::map<Role, std::unique_ptr<Reader<LegWaveformMsgPubSubType>>> leg_readers;
   std::unique_ptr<Reader<CrankWaveformMsgPubSubType>> crank_reader;
 };
@@ -562,6 +662,7 @@ ParticipantRunSummary DdsParticipantNode::Run(const ParticipantFactory& factory)
       std::lock_guard lock(impl.mutex);
       done.foreign_samples(impl.foreign_samples);
       done.unknown_writer_samples(impl.unknown_writer_samples);
+      done.epoch(impl.epoch);
     }
     impl.done_writer.Write(done);
     // Every state sample must reach its readers before this process exits.

@@ -1,4 +1,4 @@
-add_library(kneecosim_orchestrator_core participants.cpp output.cpp progress.cpp run_recorder.cpp stop_signals.cpp sweep.cpp)
+add_library(kneecosim_orchestrator_core checkpoint_file.cpp participants.cpp output.cpp progress.cpp run_recorder.cpp stop_signals.cpp sweep.cpp)
 target_link_libraries(kneecosim_orchestrator_core
   PUBLIC kneecosim_config kneecosim_left_leg kneecosim_right_leg kneecosim_crank
          nlohmann_json::nlohmann_json
@@ -17,7 +17,7 @@ set_target_properties(kneecosim-plot PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJE
 
 
 # DDS runs: the orchestrator's Stepper and the launcher of `kneecosim run --transport dds`.
-add_library(kneecosim_dds_run dds_run.cpp launcher.cpp)
+add_library(kneecosim_dds_run dds_run.cpp launcher.cpp resume.cpp)
 target_link_libraries(kneecosim_dds_run
   PUBLIC kneecosim_orchestrator_core kneecosim_dds
   PRIVATE fmt::fmt)

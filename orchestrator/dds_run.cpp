@@ -27,8 +27,8 @@ void RecordCounters(const OrchestratorCounters& counters, nlohmann::ordered_json
 Stepper DdsStepper(DdsOrchestrator& orchestrator, std::vector<JoinedParticipant> participants,
                    const DdsOptions& options, std::int64_t grant_lead) {
   return [&orchestrator, participants = std::move(participants), options, grant_lead](
-             const RowSink& sink, const ProgressCallback& progress,
-             nlohmann::ordered_json& participants_json, nlohmann::ordered_json& extra) {
+             const StepIo& io, nlohmann::ordered_json& participants_json,
+             nlohmann::ordered_json& extra) {
     participants_json = nlohmann::ordered_json::array();
     for (const JoinedParticipant& p : participants) {
       participants_json.push_back({{"role", RoleName(p.role)},
@@ -43,7 +43,7 @@ Stepper DdsStepper(DdsOrchestrator& orchestrator, std::vector<JoinedParticipant>
         options.discovery_server.empty() ? "multicast" : "server " + options.discovery_server;
     extra["grant_lead"] = grant_lead;
     try {
-      const SteppingStats stats = orchestrator.Step(sink, progress);
+      const SteppingStats stats = orchestrator.Step(io, extra);
       RecordCounters(orchestrator.counters(), extra);
       return stats;
     } catch (const std::exception& error) {
@@ -56,12 +56,14 @@ Stepper DdsStepper(DdsOrchestrator& orchestrator, std::vector<JoinedParticipant>
 
 Stepper LocalDdsStepper(const Scenario& scenario, const DdsOptions& options,
                         std::int64_t grant_lead, std::size_t point_index) {
-  return [scenario, options, grant_lead, point_index](
-             const RowSink& sink, const ProgressCallback& progress,
-             nlohmann::ordered_json& participants_json, nlohmann::ordered_json& extra) {
+  return [scenario, options, grant_lead, point_index](const StepIo& io,
+                                                      nlohmann::ordered_json& participants_json,
+                                                      nlohmann::ordered_json& extra) {
     DdsOptions point_options = options;
     const std::string suffix = fmt::format("-p{}", point_index);
     point_options.run_id = MakeRunId().substr(0, kMaxRunIdLength - suffix.size()) + suffix;
+    // A sweep point's processes are not restarted (docs/faults.md): a lost one fails the point.
+    point_options.restarts = 0;
     extra["run_id"] = point_options.run_id;
     // The stop signals stay with the handlers of orchestrator/stop_signals.h: the progress
     // callback sees them while this process steps the run as its orchestrator.
@@ -73,7 +75,7 @@ Stepper LocalDdsStepper(const Scenario& scenario, const DdsOptions& options,
     try {
       DdsOrchestrator orchestrator(point_options, scenario, grant_lead);
       stats = DdsStepper(orchestrator, orchestrator.Join(), point_options, grant_lead)(
-          sink, progress, participants_json, extra);
+          io, participants_json, extra);
     } catch (...) {
       // The participants were told (abort); let them end on their own before the rest are
       // killed, so that none is left behind.

@@ -188,12 +188,20 @@ pid_t ChildProcesses::Spawn(const std::string& name, const std::vector<std::stri
   if (error != 0) {
     throw Error(fmt::format("cannot start {} ({}): {}", name, arguments[0], strerror(error)));
   }
-  children_.push_back({pid, name, std::nullopt});
+  children_.push_back({pid, name, std::nullopt, arguments});
   return pid;
 }
 
+bool ChildProcesses::PrimaryRunning() const {
+  return primary_ && std::any_of(children_.begin(), children_.end(), [&](const Child& c) {
+           return c.pid == *primary_ && !c.status;
+         });
+}
+
 void ChildProcesses::Reap() {
-  for (Child& child : children_) {
+  std::vector<std::size_t> restart;
+  for (std::size_t i = 0; i < children_.size(); ++i) {
+    Child& child = children_[i];
     if (child.status) continue;
     int status = 0;
     if (waitpid(child.pid, &status, WNOHANG) == child.pid) {
@@ -202,6 +210,24 @@ void ChildProcesses::Reap() {
         fmt::print(stderr, "kneecosim: {} (pid {}) ended with {}\n", child.name, child.pid,
                    DescribeStatus(status));
       }
+      if (WIFSIGNALED(status) && !interrupted_ && primary_ && child.pid != *primary_) {
+        restart.push_back(i);
+      }
+    }
+  }
+  for (const std::size_t i : restart) {
+    if (restarts_left_ <= 0 || !PrimaryRunning()) continue;
+    --restarts_left_;
+    CleanStaleSharedMemory();  // what the killed process left in /dev/shm
+    const std::string name = children_[i].name;
+    const pid_t before = children_[i].pid;
+    const std::vector<std::string> arguments = children_[i].arguments;
+    try {
+      const pid_t after = Spawn(name, arguments);
+      fmt::print(stderr, "kneecosim: restarted {} (pid {} -> {}; {} restart(s) left)\n", name,
+                 before, after, restarts_left_);
+    } catch (const std::exception& error) {
+      fmt::print(stderr, "kneecosim: cannot restart {}: {}\n", name, error.what());
     }
   }
 }
@@ -225,6 +251,7 @@ int ChildProcesses::WaitAll(std::optional<pid_t> primary, std::chrono::milliseco
     return std::any_of(children_.begin(), children_.end(),
                        [](const Child& c) { return !c.status; });
   };
+  primary_ = primary;
   const auto primary_done = [&] {
     return primary && std::any_of(children_.begin(), children_.end(),
                                   [&](const Child& c) { return c.pid == *primary && c.status; });
@@ -281,7 +308,7 @@ int LaunchDdsRun(const DdsLaunch& launch) {
   }
   const std::vector<std::string> rest = {"--out",
                                          fs::absolute(launch.out_folder).string(),
-                                         "--out-created",
+                                         launch.resume ? "--resume" : "--out-created",
                                          "--domain",
                                          std::to_string(launch.options.domain_id),
                                          "--run-id",
@@ -300,12 +327,17 @@ int LaunchDdsRun(const DdsLaunch& launch) {
     orchestrator.push_back(std::to_string(launch.grant_lead));
   }
   if (launch.no_plots) orchestrator.push_back("--no-plots");
+  orchestrator.insert(orchestrator.end(),
+                      {"--restarts", std::to_string(launch.options.restarts), "--rejoin-timeout",
+                       fmt::format("{}", launch.options.rejoin_timeout_s),
+                       "--checkpoint-interval", fmt::format("{}", launch.checkpoint_interval_s)});
   if (launch.options.pace > 0.0) {
     orchestrator.push_back("--pace");
     orchestrator.push_back(fmt::format("{}", launch.options.pace));
   }
 
   ChildProcesses children;
+  children.RestartKilledChildren(launch.options.restarts);
   const pid_t primary = children.Spawn("kneecosim-orchestrator", orchestrator);
   for (const Role role : kAllRoles) {
     children.Spawn(ParticipantExecutable(role), ParticipantArguments(role, launch.options));

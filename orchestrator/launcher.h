@@ -54,6 +54,11 @@ class ChildProcesses {
   /// ok, its exit code, 1 if killed by a signal.
   int WaitAll(std::optional<pid_t> primary, std::chrono::milliseconds grace);
 
+  /// While `primary` runs, a child other than it that is killed by a signal (kill -9, a crash)
+  /// is started again with the same arguments, at most `count` times in all
+  /// (docs/faults.md: the orchestrator takes the new process in its place).
+  void RestartKilledChildren(int count) { restarts_left_ = count; }
+
   /// True if SIGINT, SIGTERM or SIGHUP was received during WaitAll.
   bool interrupted() const { return interrupted_; }
 
@@ -65,13 +70,17 @@ class ChildProcesses {
     pid_t pid;
     std::string name;
     std::optional<int> status;
+    std::vector<std::string> arguments;
   };
   void Reap();
+  bool PrimaryRunning() const;
   void SignalAll(int signal);
 
   sigset_t blocked_, previous_;
   std::vector<Child> children_;
   bool interrupted_ = false;
+  std::optional<pid_t> primary_;
+  int restarts_left_ = 0;
 };
 
 /// What `kneecosim run --transport dds` passes on to the orchestrator.
@@ -82,6 +91,9 @@ struct DdsLaunch {
   DdsOptions options;                ///< run_id set
   std::int64_t grant_lead = 0;       ///< 0: the orchestrator's default
   bool no_plots = false;
+  double checkpoint_interval_s = 1.0;
+  /// Go on from the folder's checkpoint (kneecosim resume) instead of starting a new run.
+  bool resume = false;
 };
 
 /// Runs the four processes; returns the orchestrator's exit status (0 ok, 1 run failure).

@@ -23,6 +23,7 @@
 #include "model/errors.h"
 #include "orchestrator/dds_run.h"
 #include "orchestrator/output.h"
+#include "orchestrator/resume.h"
 
 namespace fs = std::filesystem;
 using namespace kneecosim;
@@ -39,6 +40,8 @@ struct Options {
   std::int64_t grant_lead = kDefaultGrantLead;
   bool no_plots = false;
   bool start_discovery_server = false;
+  double checkpoint_interval_s = 1.0;
+  bool resume = false;  ///< go on from the --out folder's checkpoint
 };
 
 /// Clears the signal handler before the orchestrator it refers to is destroyed.
@@ -60,7 +63,14 @@ int Run(Options& options, SignalWatcher& watcher) {
     throw ConfigError("--out \"\": an empty folder name; give a new folder");
   }
   // kneecosim run has checked the space for the folder it created.
-  if (!options.out_created) {
+  std::optional<CheckpointFile> checkpoint;
+  if (options.resume) {
+    checkpoint = ReadCheckpoint(options.out);
+    if (!checkpoint) {
+      throw ConfigError(fmt::format("--resume: {} has no checkpoint file", options.out));
+    }
+    CheckResumable(*checkpoint, scenario, options.out);
+  } else if (!options.out_created) {
     CheckOutputFits(options.out, scenario.StepCount() + 1, options.scenario_file);
   }
   options.dds.transport = ParseDdsTransport(options.transport);
@@ -72,7 +82,9 @@ int Run(Options& options, SignalWatcher& watcher) {
   }
   if (options.dds.run_id.empty()) options.dds.run_id = MakeRunId();
   ValidateRunId(options.dds.run_id);
-  if (options.out_created) {
+  if (options.resume) {
+    // The folder is the run's own: checked above.
+  } else if (options.out_created) {
     if (!fs::is_directory(options.out) || !fs::is_empty(options.out)) {
       throw ConfigError(fmt::format("--out {} --out-created: not an empty folder", options.out));
     }
@@ -101,7 +113,7 @@ int Run(Options& options, SignalWatcher& watcher) {
       "right_leg, crank\n",
       options.dds.run_id, scenario.name, options.dds.domain_id, options.transport);
   std::fflush(stdout);
-  const std::vector<JoinedParticipant> joined = orchestrator.Join();
+  const std::vector<JoinedParticipant> joined = orchestrator.Join(options.resume);
   for (const JoinedParticipant& p : joined) {
     const std::vector<std::string> addresses = orchestrator.Addresses(p);
     fmt::print("kneecosim-orchestrator: {} joined from {} pid {}{}\n", RoleName(p.role), p.host,
@@ -114,8 +126,9 @@ int Run(Options& options, SignalWatcher& watcher) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - created).count());
   std::fflush(stdout);
 
-  const fs::path folder =
-      options.out_created ? fs::path(options.out) : CreateOutputFolder(options.out, scenario.name);
+  const fs::path folder = options.out_created || options.resume
+                              ? fs::path(options.out)
+                              : CreateOutputFolder(options.out, scenario.name);
   RunDescription description;
   description.scenario = scenario;
   description.scenario_file = options.scenario_file;
@@ -124,6 +137,17 @@ int Run(Options& options, SignalWatcher& watcher) {
   description.transport = "dds";
   description.run_id = options.dds.run_id;
   description.make_plots = !options.no_plots;
+  description.build_id = BuildId();
+  description.checkpoint_interval_s = options.checkpoint_interval_s;
+  description.dds = {{"domain", options.dds.domain_id},
+                     {"dds_transport", options.transport},
+                     {"security", options.dds.security_dir},
+                     {"discovery_server", options.dds.discovery_server}};
+  if (checkpoint) {
+    description.resume = &*checkpoint;
+    fmt::print("kneecosim-orchestrator: resuming from step {} (checkpoint of run {}, {})\n",
+               checkpoint->checkpoint.point.step, checkpoint->run_id, checkpoint->written_at);
+  }
   const RecordedRun run = RecordRun(
       description, folder, DdsStepper(orchestrator, joined, options.dds, options.grant_lead));
   return run.completed ? 0 : 1;
@@ -159,6 +183,20 @@ int main(int argc, char** argv) {
   app.add_option("--grant-lead", options.grant_lead, "Steps granted ahead of the last complete row")
       ->check(WholeNumberIn(1, 100000));
   app.add_flag("--no-plots", options.no_plots, "Skip the PNG plots");
+  app.add_option("--restarts", options.dds.restarts,
+                 "Participants lost during the run that may be replaced (by kneecosim run, or a "
+                 "process started by hand); every participant then rolls back to the last "
+                 "checkpoint. 0: a lost participant aborts the run")
+      ->check(WholeNumberIn(0, 1000));
+  app.add_option("--rejoin-timeout", options.dds.rejoin_timeout_s,
+                 "Seconds to wait for a lost participant's replacement before aborting")
+      ->check(NumberAbove(0));
+  app.add_option("--checkpoint-interval", options.checkpoint_interval_s,
+                 "Seconds between writes of the checkpoint file (0: at every restart point)")
+      ->check(NumberAbove(0, true));
+  app.add_flag("--resume", options.resume,
+               "Go on from the checkpoint in the --out folder (kneecosim resume does this)")
+      ->group("");
   app.add_option("--pace", options.dds.pace,
                  "At most this many simulated seconds per wall second (1: real time): the grants "
                  "are paced; the bytes do not change. Default: as fast as it goes")

@@ -122,17 +122,43 @@ TrajectoryWriter::TrajectoryWriter(const fs::path& folder) : folder_(folder) {
   buffer_ = std::string(kTrajectoryHeader) + "\n";
 }
 
+TrajectoryWriter::TrajectoryWriter(const fs::path& folder, std::int64_t rows, std::uint64_t bytes)
+    : folder_(folder), rows_(rows), flushed_(bytes) {
+  const fs::path partial = folder_ / "trajectory.csv.partial";
+  std::error_code error;
+  const std::uintmax_t size = fs::file_size(partial, error);
+  if (error) throw Error(fmt::format("cannot resume: {}: {}", partial.string(), error.message()));
+  if (size < bytes) {
+    throw Error(fmt::format("cannot resume: {} has {} bytes, the checkpoint says its first {} rows "
+                            "take {}",
+                            partial.string(), size, rows, bytes));
+  }
+  fs::resize_file(partial, bytes);
+  out_.open(partial, std::ios::binary | std::ios::app);
+  if (!out_) throw Error(fmt::format("cannot write {}", partial.string()));
+}
+
 void TrajectoryWriter::Write(const TrajectoryRow& row) {
   buffer_ += FormatRow(row);
   ++rows_;
   if (buffer_.size() > (1u << 16)) {
     out_ << buffer_;
+    flushed_ += buffer_.size();
     buffer_.clear();
   }
 }
 
+void TrajectoryWriter::Flush() {
+  out_ << buffer_;
+  flushed_ += buffer_.size();
+  buffer_.clear();
+  out_.flush();
+  if (!out_) throw Error(fmt::format("writing {} failed", (folder_ / "trajectory.csv.partial").string()));
+}
+
 fs::path TrajectoryWriter::Abandon() {
   out_ << buffer_;
+  flushed_ += buffer_.size();
   buffer_.clear();
   out_.flush();
   return folder_ / "trajectory.csv.partial";

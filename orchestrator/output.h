@@ -45,18 +45,27 @@ void CheckOutputFits(const std::filesystem::path& requested, std::int64_t rows,
 class TrajectoryWriter {
  public:
   explicit TrajectoryWriter(const std::filesystem::path& folder);
+  /// Goes on with the folder's trajectory.csv.partial after its first `rows` rows, which end at
+  /// byte `bytes` (what was written after them, a partial row included, is cut off). Throws
+  /// Error if the file is missing or shorter.
+  TrajectoryWriter(const std::filesystem::path& folder, std::int64_t rows, std::uint64_t bytes);
   void Write(const TrajectoryRow& row);
   /// Flushes and renames; returns the final path.
   std::filesystem::path Commit();
   /// Flushes what was written (kept as trajectory.csv.partial: an aborted run).
   std::filesystem::path Abandon();
   std::int64_t rows() const { return rows_; }
+  /// Bytes of the file once everything written is flushed.
+  std::uint64_t bytes() const { return flushed_ + buffer_.size(); }
+  /// Writes out what is buffered (the rows are then in the file, for a checkpoint).
+  void Flush();
 
  private:
   std::filesystem::path folder_;
   std::ofstream out_;
   std::string buffer_;
   std::int64_t rows_ = 0;
+  std::uint64_t flushed_ = 0;
 };
 
 /// Writes `json` to folder/run.json via a temporary file and rename.

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <map>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "config/scenario_loader.h"
@@ -159,11 +160,17 @@ RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
   if (!description.run_id.empty()) json["run_id"] = description.run_id;
   json["started_at"] = UtcTimestamp();
 
-  TrajectoryWriter writer(folder);
+  std::unique_ptr<TrajectoryWriter> writer_owner =
+      description.resume != nullptr
+          ? std::make_unique<TrajectoryWriter>(folder, description.resume->checkpoint.point.step + 1,
+                                               description.resume->trajectory_bytes)
+          : std::make_unique<TrajectoryWriter>(folder);
+  TrajectoryWriter& writer = *writer_owner;
   std::map<std::int64_t, TrajectoryRow> marks;
   std::map<std::int64_t, bool> wanted;
   for (const std::int64_t step : SummarySteps(scenario)) wanted[step] = true;
   const RowSink sink = [&](std::int64_t step, const TrajectoryRow& row) {
+    if (step < writer.rows()) return;  // recomputed after a rollback: the same bytes, written
     writer.Write(row);
     if (wanted.contains(step)) marks[step] = row;
   };
@@ -176,15 +183,80 @@ RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
 
   nlohmann::ordered_json participants = LocalParticipants();
   nlohmann::ordered_json extra = nlohmann::ordered_json::object();
+
+  // Checkpoints: every restart point in memory, the newest in the file at most every
+  // checkpoint_interval_s (and when the run aborts), the rows up to it flushed first.
+  const double loop_before = description.resume != nullptr ? description.resume->loop_wall_time_s
+                                                           : 0.0;
+  nlohmann::ordered_json resumes = description.resume != nullptr ? description.resume->resumes
+                                                                 : nlohmann::ordered_json::array();
+  if (description.resume != nullptr) {
+    resumes.push_back({{"from_step", description.resume->checkpoint.point.step},
+                       {"from_window", description.resume->checkpoint.point.window},
+                       {"previous_run_id", description.resume->run_id},
+                       {"checkpoint_written_at", description.resume->written_at},
+                       {"resumed_at", UtcTimestamp()}});
+  }
+  CheckpointPolicy policy(description.checkpoint_interval_s);
+  std::optional<CheckpointFile> latest;
+  bool latest_written = true;
+  const auto loop_started = std::chrono::steady_clock::now();
+  const auto write_latest = [&] {
+    const auto t0 = std::chrono::steady_clock::now();
+    writer.Flush();
+    latest->restarts = extra.contains("restarts") ? extra["restarts"]
+                                                  : nlohmann::ordered_json::array();
+    latest->written_at = UtcTimestamp();
+    WriteCheckpoint(folder, *latest);
+    latest_written = true;
+    policy.Written(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  };
+  const CheckpointCallback on_checkpoint = [&](const RecorderCheckpoint& checkpoint) {
+    // Passed again after a rollback, with later rows already written: the newest one kept
+    // stays (its byte count is that of its own row).
+    if (checkpoint.point.step + 1 < writer.rows()) return;
+    if (!latest) {
+      latest.emplace();
+      latest->build_id = description.build_id;
+      latest->run_id = description.run_id;
+      // Absolute: kneecosim resume may run from another folder.
+      latest->scenario_file = description.scenario_file.empty()
+                                  ? std::string()
+                                  : fs::absolute(description.scenario_file).lexically_normal().string();
+      latest->overrides = description.overrides;
+      latest->scenario_hash = ScenarioHash(scenario);
+      latest->mode = description.mode;
+      latest->transport = description.transport;
+      latest->dds = description.dds;
+      latest->resumes = resumes;
+    }
+    latest->checkpoint = checkpoint;
+    latest->trajectory_bytes = writer.bytes();
+    latest->loop_wall_time_s =
+        loop_before +
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - loop_started).count();
+    latest_written = false;
+    if (policy.Due()) write_latest();
+  };
+  RecorderCheckpoint resume_point;
+  if (description.resume != nullptr) resume_point = description.resume->checkpoint;
+  const StepIo io{sink, progress, description.mode == "cosim" ? on_checkpoint : CheckpointCallback{},
+                  description.resume != nullptr ? &resume_point : nullptr};
   try {
-    result.stats = stepper(sink, progress, participants, extra);
+    result.stats = stepper(io, participants, extra);
     progress_line.Finish();
     result.trajectory = writer.Commit();
     result.trajectory_sha256 = Sha256OfFile(result.trajectory);
     result.completed = true;
+    RemoveCheckpoint(folder);  // complete: nothing to go on from
   } catch (const std::exception& error) {
     progress_line.Finish();
     result.error = ExplainFailure(error.what());
+    try {
+      if (latest && !latest_written) write_latest();  // resume loses nothing it had
+    } catch (const std::exception& checkpoint_error) {
+      fmt::print(stderr, "kneecosim: cannot write the checkpoint: {}\n", checkpoint_error.what());
+    }
     result.trajectory = writer.Abandon();
   }
   json["steps"] = result.completed ? result.stats.steps : writer.rows() > 0 ? writer.rows() - 1 : 0;
@@ -192,6 +264,15 @@ RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
   json["wall_time_s"] = 0.0;  // set once the plots are drawn
   json["loop_wall_time_s"] = result.stats.loop_wall_time_s;
   json["steps_per_second"] = result.stats.StepsPerSecond();
+  if (description.mode == "cosim") {
+    json["checkpoints"] = {{"every_steps", scenario.CheckpointSteps()},
+                           {"interval_s", description.checkpoint_interval_s},
+                           {"written", policy.written()},
+                           {"write_seconds", policy.seconds()},
+                           {"file", result.completed ? "" : kCheckpointFileName}};
+    if (!resumes.empty()) json["resumes"] = resumes;
+    if (description.resume != nullptr) json["loop_wall_time_s_before_resume"] = loop_before;
+  }
   json["participants"] = participants;
   json["trajectory"] = result.trajectory.filename().string();
   json["trajectory_sha256"] =
@@ -225,8 +306,16 @@ RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
   if (!description.quiet) {
     if (result.completed) {
       PrintSummary(scenario, marks);
-      fmt::print("{}: {} steps in {:.3f} s ({:.0f} steps/s)\n", scenario.name, result.stats.steps,
-                 result.stats.loop_wall_time_s, result.stats.StepsPerSecond());
+      if (result.stats.first_step > 0) {
+        fmt::print("{}: {} steps (resumed at step {} of {}) in {:.3f} s ({:.0f} steps/s)\n",
+                   scenario.name, result.stats.steps - result.stats.first_step,
+                   result.stats.first_step, result.stats.steps, result.stats.loop_wall_time_s,
+                   result.stats.StepsPerSecond());
+      } else {
+        fmt::print("{}: {} steps in {:.3f} s ({:.0f} steps/s)\n", scenario.name,
+                   result.stats.steps, result.stats.loop_wall_time_s,
+                   result.stats.StepsPerSecond());
+      }
       if (description.mode == "cosim") PrintScheme(scenario, result.stats);
       fmt::print("trajectory: {}\nrun record: {}\n", result.trajectory.string(),
                  (folder / "run.json").string());
@@ -235,24 +324,27 @@ RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
     } else {
       fmt::print(stderr, "kneecosim: run aborted: {}\npartial output kept in {}\n", result.error,
                  folder.string());
+      if (latest) {
+        fmt::print(stderr, "go on from step {} with: kneecosim resume {}\n",
+                   latest->checkpoint.point.step, folder.string());
+      }
     }
   }
   return result;
 }
 
 Stepper InProcessStepper(const Scenario& scenario, double pace) {
-  return [scenario, pace](const RowSink& sink, const ProgressCallback& progress,
-                          nlohmann::ordered_json&, nlohmann::ordered_json&) {
-    return RunInProcessCosim(scenario, MakeParticipants(scenario), sink, progress, pace);
+  return [scenario, pace](const StepIo& io, nlohmann::ordered_json&, nlohmann::ordered_json&) {
+    return RunInProcessCosim(scenario, MakeParticipants(scenario), io, pace);
   };
 }
 
 Stepper MonolithicStepper(const Scenario& scenario) {
-  return [scenario](const RowSink& sink, const ProgressCallback& progress,
-                    nlohmann::ordered_json& participants, nlohmann::ordered_json&) {
+  return [scenario](const StepIo& io, nlohmann::ordered_json& participants,
+                    nlohmann::ordered_json&) {
     participants = nlohmann::ordered_json::array(
         {{{"role", "monolithic"}, {"host", HostName()}, {"pid", getpid()}}});
-    return RunMonolithic(scenario, sink, progress);
+    return RunMonolithic(scenario, io.sink, io.progress);
   };
 }
 

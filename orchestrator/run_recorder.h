@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "orchestrator/checkpoint_file.h"
 #include "orchestrator/output.h"
 #include "runtime/lockstep.h"
 #include "runtime/scenario.h"
@@ -26,12 +27,20 @@ struct RunDescription {
   bool make_plots = true;
   bool quiet = false;         ///< no summary on stdout
   bool show_progress = true;  ///< the progress line on stderr (on a terminal)
+  std::string build_id;       ///< this build's (kept in the checkpoint)
+  /// The checkpoint file is rewritten at most this often (s; 0: at every restart point).
+  double checkpoint_interval_s = 1.0;
+  /// What `kneecosim resume` needs of a DDS run (domain, transport, ...).
+  nlohmann::ordered_json dds = nlohmann::ordered_json::object();
+  /// Going on from this checkpoint of the folder (kneecosim resume); null: a new run.
+  const CheckpointFile* resume = nullptr;
 };
 
-/// Does the stepping: sends every row to the sink, reports progress, and fills `participants`
-/// (a JSON array of {role, host, pid}) and `extra` (transport-specific fields for run.json).
-using Stepper = std::function<SteppingStats(const RowSink& sink, const ProgressCallback& progress,
-                                            nlohmann::ordered_json& participants,
+/// Does the stepping: sends every row to io.sink (a row sent twice, after a rollback, is written
+/// once), reports progress and restart points, goes on from io.resume if set, and fills
+/// `participants` (a JSON array of {role, host, pid}) and `extra` (transport-specific fields for
+/// run.json; "restarts" is copied into every checkpoint).
+using Stepper = std::function<SteppingStats(const StepIo& io, nlohmann::ordered_json& participants,
                                             nlohmann::ordered_json& extra)>;
 
 /// Result of a recorded run.

@@ -29,6 +29,14 @@ SteppingStats RunInProcessCosim(const Scenario& scenario,
                                 std::vector<std::unique_ptr<Participant>> participants,
                                 const RowSink& sink, const ProgressCallback& progress,
                                 double pace) {
+  return RunInProcessCosim(scenario, std::move(participants), StepIo{sink, progress, {}, nullptr},
+                           pace);
+}
+
+SteppingStats RunInProcessCosim(const Scenario& scenario,
+                                std::vector<std::unique_ptr<Participant>> participants,
+                                const StepIo& io, double pace) {
+  const ProgressCallback& progress = io.progress;
   const CouplingPlan plan(scenario);
   struct Node {
     Participant* participant;
@@ -41,12 +49,17 @@ SteppingStats RunInProcessCosim(const Scenario& scenario,
     Node node{participant.get(), std::make_unique<WaveformStore>(scenario, plan), nullptr,
               plan.HeardRoles(participant->role())};
     node.driver = std::make_unique<ParticipantDriver>(*participant, scenario, plan, *node.store);
+    if (io.resume != nullptr) {
+      node.store->Reset(io.resume->point);
+      node.driver->RestartAt(io.resume->point.window);
+    }
     nodes.push_back(std::move(node));
   }
-  WindowRecorder recorder(scenario, plan, sink);
+  WindowRecorder recorder(scenario, plan, io.sink, io.checkpoint, io.resume);
 
   const std::int64_t step_count = scenario.StepCount();
   const std::int64_t last_step = step_count - 1;
+  const std::int64_t first = io.resume != nullptr ? io.resume->point.step : 0;
   const auto start = std::chrono::steady_clock::now();
   std::int64_t reported = -1;
   // As over DDS, participants may run at most `lead` steps ahead of the last complete row: an
@@ -56,7 +69,7 @@ SteppingStats RunInProcessCosim(const Scenario& scenario,
   while (true) {
     const double elapsed =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    const std::int64_t paced = std::min(PacedGrant(scenario, pace, elapsed) - 1, last_step);
+    const std::int64_t paced = std::min(first + PacedGrant(scenario, pace, elapsed) - 1, last_step);
     const std::int64_t granted = std::min(paced, recorder.next_row() - 1 + lead);
     bool progressed = false;
     for (Node& node : nodes) {
@@ -84,7 +97,7 @@ SteppingStats RunInProcessCosim(const Scenario& scenario,
       if (paced < last_step && granted == paced) {
         // Paced: wait for the next step's wall time.
         const double next_s =
-            PacedWallTime(scenario, pace, granted + 1 + PaceGranularity(scenario));
+            PacedWallTime(scenario, pace, granted + 1 - first + PaceGranularity(scenario));
         std::this_thread::sleep_until(
             start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                         std::chrono::duration<double>(next_s)));
@@ -102,7 +115,7 @@ SteppingStats RunInProcessCosim(const Scenario& scenario,
     }
   }
   const std::chrono::duration<double> elapsed = std::chrono::steady_clock::now() - start;
-  return {step_count, elapsed.count(), recorder.stats()};
+  return {step_count, elapsed.count(), recorder.stats(), first};
 }
 
 }  // namespace kneecosim

@@ -31,7 +31,10 @@ struct SteppingStats {
   std::int64_t steps = 0;
   double loop_wall_time_s = 0.0;
   SchemeStats scheme;  ///< empty for monolithic runs
-  double StepsPerSecond() const { return loop_wall_time_s > 0 ? steps / loop_wall_time_s : 0.0; }
+  std::int64_t first_step = 0;  ///< a resumed run's loop took steps first_step .. steps only
+  double StepsPerSecond() const {
+    return loop_wall_time_s > 0 ? double(steps - first_step) / loop_wall_time_s : 0.0;
+  }
 };
 
 /// At most `pace` simulated seconds per wall second (0: as fast as possible): how many steps may
@@ -43,8 +46,21 @@ std::int64_t PaceGranularity(const Scenario& scenario);
 /// The wall time (s after stepping started) at which `steps` steps may have been taken.
 double PacedWallTime(const Scenario& scenario, double pace, std::int64_t steps);
 
-/// Runs the participants for scenario.StepCount() steps; every row goes to `sink`.
+/// What a stepping loop hands out and may start from, whatever the transport.
+struct StepIo {
+  RowSink sink;                ///< every trajectory row, in step order
+  ProgressCallback progress;   ///< now and then
+  CheckpointCallback checkpoint;  ///< at every restart point, after its row went to the sink
+  /// Go on from here (rows 0 .. resume->point.step are written already); null: from t = 0.
+  const RecorderCheckpoint* resume = nullptr;
+};
+
+/// Runs the participants for scenario.StepCount() steps; every row goes to `io.sink`.
 /// `pace` as PacedGrant.
+SteppingStats RunInProcessCosim(const Scenario& scenario,
+                                std::vector<std::unique_ptr<Participant>> participants,
+                                const StepIo& io, double pace = 0.0);
+/// The same from t = 0 without checkpoints.
 SteppingStats RunInProcessCosim(const Scenario& scenario,
                                 std::vector<std::unique_ptr<Participant>> participants,
                                 const RowSink& sink, const ProgressCallback& progress = {},

@@ -2,6 +2,8 @@
 
 #include "runtime/window_driver.h"
 
+#include <algorithm>
+
 namespace kneecosim {
 
 void RunParticipant(Participant& participant, ParticipantEndpoint& endpoint,
@@ -9,12 +11,24 @@ void RunParticipant(Participant& participant, ParticipantEndpoint& endpoint,
   const CouplingPlan plan(scenario);
   WaveformStore store(scenario, plan);
   ParticipantDriver driver(participant, scenario, plan, store);
-  const auto waiting = [&driver](std::int64_t granted) { return driver.Waiting(granted); };
-  std::int64_t granted = endpoint.AwaitChange(store, waiting);
+  const auto waiting = [&driver](std::int64_t granted) {
+    return driver.done() ? std::string("the orchestrator's word that every row is recorded")
+                         : driver.Waiting(granted);
+  };
+  const std::int64_t complete = scenario.StepCount();
   while (true) {
-    for (const Waveform& waveform : driver.Advance(granted)) endpoint.Publish(waveform);
-    if (driver.done()) return;
-    granted = endpoint.AwaitChange(store, waiting);
+    EndpointChange change = endpoint.AwaitChange(store, waiting);
+    if (change.restart) {
+      store.Reset(*change.restart);
+      driver.RestartAt(change.restart->window);
+    }
+    if (change.granted >= complete && driver.done()) return;
+    for (const Waveform& waveform : driver.Advance(std::min(change.granted, complete - 1))) {
+      endpoint.Publish(waveform);
+    }
+    // The orchestrator may have said "complete" before this participant's store knew the last
+    // window's decision.
+    if (change.granted >= complete && driver.done()) return;
   }
 }
 

@@ -16,6 +16,11 @@ const char* CosimSchemeName(CosimScheme scheme) {
   return scheme == CosimScheme::kJacobi ? "jacobi" : "waveform";
 }
 
+std::int64_t Scenario::CheckpointSteps() const {
+  if (cosim.checkpoint_every > 0) return cosim.checkpoint_every;
+  return cosim.scheme == CosimScheme::kJacobi ? DelaySteps() : WindowSteps();
+}
+
 std::int64_t Scenario::WindowSteps() const {
   if (cosim.scheme == CosimScheme::kJacobi) return 1;
   return cosim.window_steps > 0 ? cosim.window_steps : DelaySteps();

@@ -51,6 +51,9 @@ struct CosimSettings {
   std::int64_t window_steps = 0;  ///< waveform: macro steps per window; 0: tau / h
   double tolerance = 1e-10;       ///< waveform: largest residual accepted (signals' own units)
   int max_iterations = 30;        ///< waveform: iterations before a window fails
+  /// Macro steps between restart points (checkpoints, docs/faults.md); 0: one window's worth
+  /// (the window for waveform, tau / h for Jacobi). A multiple of the window.
+  std::int64_t checkpoint_every = 0;
 };
 
 /// A parameter sweep: one run per value of `key` (e.g. "model.J").
@@ -78,6 +81,9 @@ struct Scenario {
   std::int64_t DelaySteps() const;
   /// Macro steps per window: 1 for Jacobi; cosim.window, or tau / h when it is 0, for waveform.
   std::int64_t WindowSteps() const;
+  /// Macro steps between checkpoints: cosim.checkpoint_every, or (0) the window for waveform
+  /// and tau / h for Jacobi.
+  std::int64_t CheckpointSteps() const;
   /// Iterations a window may take: 1 for Jacobi.
   int MaxIterations() const;
   /// Number of windows: ceil(StepCount() / WindowSteps()).

@@ -294,6 +294,36 @@ void WaveformStore::DiscardBefore(std::int64_t step, std::int64_t window) {
   discarded_steps_ = std::max(discarded_steps_, step);
 }
 
+void WaveformStore::Reset(const RestartPoint& point) {
+  waveforms_.clear();
+  decided_.clear();
+  for (RoleSamples& samples : converged_) samples = RoleSamples{};
+  settled_windows_ = std::max<std::int64_t>(point.window, 0);
+  discarded_windows_ = point.window < 0 ? -1 : point.window;
+  discarded_steps_ = std::numeric_limits<std::int64_t>::min();
+  if (point.window < 0) return;  // from the very start: nothing converged yet
+  Converge(Waveform{Role::kLeftLeg, point.window - 1, 0, 0.0, point.samples});
+  discarded_steps_ = point.step - scenario_.DelaySteps() - 2;
+}
+
+RestartPoint WaveformStore::Collect(std::int64_t window) const {
+  const WindowSpan span = WindowAt(scenario_, window);
+  RestartPoint point{window, span.first_step, {}};
+  for (const Role role : kAllRoles) {
+    if (Converged(role, span.first_step) == nullptr) {
+      throw ProtocolError(fmt::format("no restart point at {}: the {}'s converged sample of step {} "
+                                      "is not held",
+                                      DescribeWindow(scenario_, span), RoleName(role),
+                                      span.first_step));
+    }
+    for (std::int64_t step = span.first_step - scenario_.DelaySteps() - 2;
+         step <= span.first_step; ++step) {
+      if (const Sample* sample = Converged(role, step)) point.samples.push_back(*sample);
+    }
+  }
+  return point;
+}
+
 // ---- WindowInputs
 
 WindowInputs::WindowInputs(const WaveformStore& store, const Scenario& scenario,

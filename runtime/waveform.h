@@ -31,6 +31,7 @@
 
 #include "model/errors.h"
 #include "runtime/messages.h"
+#include "runtime/restart_point.h"
 #include "runtime/scenario.h"
 
 namespace kneecosim {
@@ -147,6 +148,14 @@ class WaveformStore {
 
   /// Drops converged samples before `step` and waveforms of windows before `window`.
   void DiscardBefore(std::int64_t step, std::int64_t window);
+
+  /// Forgets everything and holds the restart point's samples as converged, windows before its
+  /// window as settled: the store of a run going on from `point`.
+  void Reset(const RestartPoint& point);
+  /// The restart point at the start of `window` from the converged samples held: every role's
+  /// samples of steps start - tau/h - 2 .. start. Throws ProtocolError if a role's sample at
+  /// the window start is missing.
+  RestartPoint Collect(std::int64_t window) const;
 
  private:
   using WaveformKey = std::tuple<Role, std::int64_t, int>;

@@ -93,6 +93,11 @@ void ParticipantDriver::NextWindow() {
   }
 }
 
+void ParticipantDriver::RestartAt(std::int64_t window) {
+  window_ = window;
+  iteration_ = 1;
+}
+
 std::vector<Waveform> ParticipantDriver::Advance(std::int64_t granted_until_step) {
   std::vector<Waveform> published;
   while (!done()) {
@@ -155,30 +160,40 @@ std::string ParticipantDriver::Waiting(std::int64_t granted_until_step) const {
 
 // ---- WindowRecorder
 
-WindowRecorder::WindowRecorder(const Scenario& scenario, const CouplingPlan& plan, RowSink sink)
-    : scenario_(scenario), plan_(plan), store_(scenario, plan), sink_(std::move(sink)) {
+WindowRecorder::WindowRecorder(const Scenario& scenario, const CouplingPlan& plan, RowSink sink,
+                               CheckpointCallback on_checkpoint, const RecorderCheckpoint* resume)
+    : scenario_(scenario),
+      plan_(plan),
+      store_(scenario, plan),
+      sink_(std::move(sink)),
+      on_checkpoint_(std::move(on_checkpoint)) {
   stats_.scheme = CosimSchemeName(scenario.cosim.scheme);
   stats_.window_steps = scenario.WindowSteps();
+  if (resume != nullptr) {
+    store_.Reset(resume->point);
+    next_row_ = resume->point.step + 1;
+    counted_windows_ = resume->point.window;
+    seen_settled_ = resume->point.window;
+    stats_ = resume->stats;
+    latest_ = *resume;
+  }
 }
 
 void WindowRecorder::Add(const Waveform& waveform) {
   if (!store_.Insert(waveform)) return;
-  ++stats_.waveforms;
+  // Counted with its window (the initial waveform with window 0), so that the counts at a
+  // restart point are those of the windows before it, whatever arrived early.
+  const std::int64_t counted_with = std::max<std::int64_t>(waveform.window, 0);
+  if (counted_with < counted_windows_) {
+    ++stats_.waveforms;  // a late copy of a counted window's waveform
+  } else {
+    ++waveforms_of_window_[counted_with];
+  }
   if (waveform.window == store_.settled_windows()) {
     newest_iteration_ = std::max(newest_iteration_, waveform.iteration);
   }
-  while (counted_windows_ < store_.settled_windows()) {
-    const int iterations = store_.ConvergedIteration(counted_windows_);
-    ++stats_.windows;
-    stats_.iterations += iterations;
-    stats_.max_iterations = std::max(stats_.max_iterations, iterations);
-    if (stats_.iteration_histogram.size() <= static_cast<std::size_t>(iterations)) {
-      stats_.iteration_histogram.resize(static_cast<std::size_t>(iterations) + 1, 0);
-    }
-    ++stats_.iteration_histogram[static_cast<std::size_t>(iterations)];
-    stats_.max_residual_accepted =
-        std::max(stats_.max_residual_accepted, store_.AcceptedResidual(counted_windows_));
-    ++counted_windows_;
+  if (seen_settled_ < store_.settled_windows()) {
+    seen_settled_ = store_.settled_windows();
     newest_iteration_ = 0;
   }
   if (store_.settled_windows() < scenario_.WindowCount()) {
@@ -187,8 +202,28 @@ void WindowRecorder::Add(const Waveform& waveform) {
   Emit();
 }
 
+void WindowRecorder::Count(std::int64_t window) {
+  const int iterations = store_.ConvergedIteration(window);
+  ++stats_.windows;
+  stats_.iterations += iterations;
+  stats_.max_iterations = std::max(stats_.max_iterations, iterations);
+  if (stats_.iteration_histogram.size() <= static_cast<std::size_t>(iterations)) {
+    stats_.iteration_histogram.resize(static_cast<std::size_t>(iterations) + 1, 0);
+  }
+  ++stats_.iteration_histogram[static_cast<std::size_t>(iterations)];
+  stats_.max_residual_accepted =
+      std::max(stats_.max_residual_accepted, store_.AcceptedResidual(window));
+  const auto it = waveforms_of_window_.find(window);
+  if (it != waveforms_of_window_.end()) {
+    stats_.waveforms += it->second;
+    waveforms_of_window_.erase(it);
+  }
+}
+
 void WindowRecorder::Emit() {
   const std::int64_t before = next_row_;
+  const std::int64_t window_steps = scenario_.WindowSteps();
+  const std::int64_t checkpoint_steps = scenario_.CheckpointSteps();
   while (next_row_ <= scenario_.StepCount()) {
     const Sample* left = store_.Converged(Role::kLeftLeg, next_row_);
     const Sample* right = store_.Converged(Role::kRightLeg, next_row_);
@@ -197,14 +232,24 @@ void WindowRecorder::Emit() {
     const auto& l = std::get<LegState>(*left);
     const auto& r = std::get<LegState>(*right);
     const auto& c = std::get<CrankState>(*crank);
-    sink_(next_row_,
-          TrajectoryRow{scenario_.TimeAt(next_row_), l.q_rad, l.qdot_rad_s, l.drive_torque, r.q_rad,
-                        r.qdot_rad_s, r.drive_torque, c.theta_rad, c.omega_rad_s});
+    const std::int64_t row = next_row_;
+    sink_(row, TrajectoryRow{scenario_.TimeAt(row), l.q_rad, l.qdot_rad_s, l.drive_torque, r.q_rad,
+                             r.qdot_rad_s, r.drive_torque, c.theta_rad, c.omega_rad_s});
     ++next_row_;
+    // A window is counted once its last row is out (its decision is known: its samples are).
+    while (counted_windows_ < scenario_.WindowCount() &&
+           WindowAt(scenario_, counted_windows_).last_step <= row) {
+      Count(counted_windows_++);
+    }
+    if (row > 0 && row < scenario_.StepCount() && row % checkpoint_steps == 0) {
+      latest_ = RecorderCheckpoint{store_.Collect(row / window_steps), stats_};
+      if (on_checkpoint_) on_checkpoint_(*latest_);
+    }
   }
   if (next_row_ != before) {
-    // Keep the window of the last row emitted and everything after it.
-    store_.DiscardBefore(next_row_ - 1, (next_row_ - 1) / scenario_.WindowSteps() - 1);
+    // Keep what a restart point at the last row emitted holds, and the window of that row.
+    store_.DiscardBefore(next_row_ - 1 - scenario_.DelaySteps() - 2,
+                         (next_row_ - 1) / window_steps - 1);
   }
 }
 

@@ -12,6 +12,8 @@
 
 #include <cstdint>
 #include <functional>
+#include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -35,6 +37,9 @@ class ParticipantDriver {
   std::vector<Waveform> Advance(std::int64_t granted_until_step);
 
   bool done() const { return window_ >= window_count_; }
+  /// Goes on from the start of `window` (iteration 1), whatever it was doing: the store has
+  /// been Reset to the restart point there.
+  void RestartAt(std::int64_t window);
   /// The window being worked on (-1: initialisation) and its iteration.
   std::int64_t window() const { return window_; }
   int iteration() const { return iteration_; }
@@ -75,10 +80,22 @@ struct SchemeStats {
   }
 };
 
+/// A restart point as the recorder passed it: rows 0 .. point.step are out, and `stats` counts
+/// windows 0 .. point.window - 1.
+struct RecorderCheckpoint {
+  RestartPoint point;
+  SchemeStats stats;
+};
+/// Called right after the row of a restart point went to the row sink.
+using CheckpointCallback = std::function<void(const RecorderCheckpoint& checkpoint)>;
+
 /// The orchestrator's recorder: every row of trajectory.csv from converged samples only.
 class WindowRecorder {
  public:
-  WindowRecorder(const Scenario& scenario, const CouplingPlan& plan, RowSink sink);
+  /// `on_checkpoint` (if set) is called at every restart point (every
+  /// scenario.CheckpointSteps() steps); with `resume` the recording goes on after its row.
+  WindowRecorder(const Scenario& scenario, const CouplingPlan& plan, RowSink sink,
+                 CheckpointCallback on_checkpoint = {}, const RecorderCheckpoint* resume = nullptr);
   /// Adds a waveform of any role; emits every row that is now complete. Throws
   /// ConvergenceError when a window failed.
   void Add(const Waveform& waveform);
@@ -92,18 +109,27 @@ class WindowRecorder {
   /// step each role has published converged, for "who is missing" messages.
   std::string Missing() const;
   const SchemeStats& stats() const { return stats_; }
+  /// The newest restart point passed (or resumed from); null before the first.
+  const RecorderCheckpoint* latest_checkpoint() const {
+    return latest_ ? &*latest_ : nullptr;
+  }
 
  private:
   void Emit();
+  void Count(std::int64_t window);
 
   const Scenario& scenario_;
   const CouplingPlan& plan_;
   WaveformStore store_;
   RowSink sink_;
+  CheckpointCallback on_checkpoint_;
   std::int64_t next_row_ = 0;
-  std::int64_t counted_windows_ = 0;
+  std::int64_t counted_windows_ = 0;  ///< windows whose last row is out
+  std::int64_t seen_settled_ = 0;
   int newest_iteration_ = 0;
+  std::map<std::int64_t, std::int64_t> waveforms_of_window_;  ///< not yet counted
   SchemeStats stats_;
+  std::optional<RecorderCheckpoint> latest_;
 };
 
 }  // namespace kneecosim

@@ -57,7 +57,7 @@ struct TopicAccess {
 
 /// The access policy. Topic names as in dds/bus.h (README.md, "Over DDS"); a topic missing here
 /// cannot be used at all once security is on.
-inline constexpr std::array<TopicAccess, 11> kTopicAccess{{
+inline constexpr std::array<TopicAccess, 12> kTopicAccess{{
     {"kneecosim/announce", kParticipants, kOrchestrator},
     {"kneecosim/announce_ack", kOrchestrator, kParticipants},
     {"kneecosim/config", kOrchestrator, kParticipants},
@@ -68,6 +68,7 @@ inline constexpr std::array<TopicAccess, 11> kTopicAccess{{
     {"kneecosim/crank/state", kCrank, kLeftLeg | kRightLeg | kOrchestrator},
     {"kneecosim/done", kParticipants, kOrchestrator},
     {"kneecosim/abort", kAllRoles, kAllRoles},
+    {"kneecosim/rollback", kOrchestrator, kParticipants},
     // The observer reads everything and writes nothing.
     {"kneecosim/*", kNobody, kObserver},
 }};

@@ -83,8 +83,9 @@ child_pid() {
 start_run() {
   log=$work/run.log
   [[ ${own_group:-0} == 1 ]] && set -m
+  # --restarts 0: these cases check the abort; tests/faults/restart_test.sh the restarts.
   "$bin/kneecosim" run "$scenarios/paper.toml" --set cosim.t_end=600 --pace 5 --no-plots \
-    --out "$work/run" --domain "$domain" "$@" >"$log" 2>&1 &
+    --out "$work/run" --domain "$domain" --restarts 0 "$@" >"$log" 2>&1 &
   launcher=$!
   set +m
   pids+=("$launcher")

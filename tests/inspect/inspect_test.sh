@@ -92,7 +92,8 @@ case $case_name in
       "kneecosim/left_leg/state +kneecosim::LegWaveformMsg +1 +2 +r:RELIABLE w:RELIABLE +r:VOLATILE w:VOLATILE" \
       "kneecosim/right_leg/state +kneecosim::LegWaveformMsg +1 +1 " \
       "kneecosim/crank/state +kneecosim::CrankWaveformMsg +1 +1 " \
-      "kneecosim/abort +kneecosim::AbortMsg +4 +4 "; do
+      "kneecosim/abort +kneecosim::AbortMsg +4 +4 " \
+      "kneecosim/rollback +kneecosim::RollbackMsg +1 +3 .*w:TRANSIENT_LOCAL"; do
       grep -Eq "^  $expected" "$work/topics.out" || fail "topics lacks a line like '$expected'"
     done
     grep -q "(foreign)\|type mismatch" "$work/topics.out" && fail "a kneecosim topic marked foreign"
@@ -119,7 +120,7 @@ samples = set()
 for line in open(sys.argv[1]):
     point = json.loads(line)
     assert point["run_id"] == sys.argv[2] and point["role"] == "left_leg", point
-    assert set(point) == {"run_id", "window", "iteration", "residual", "step", "role", "q_rad",
+    assert set(point) == {"run_id", "window", "iteration", "residual", "epoch", "step", "role", "q_rad",
                           "qdot_rad_s", "qddot_rad_s2", "drive_torque", "kink_torque",
                           "kink_torque_rate"}, point
     samples.add((point["window"], point["iteration"]))
@@ -128,12 +129,12 @@ for line in open(sys.argv[1]):
 assert len(samples) == 5 and all(i == (0 if w < 0 else 1) for w, i in samples), samples
 EOF
     head -n 1 "$work/echo_csv.out" |
-      grep -q "^run_id,window,iteration,residual,step,theta_rad,omega_rad_s,alpha_rad_s2,q_ref_left_rad" ||
+      grep -q "^run_id,window,iteration,residual,epoch,step,theta_rad,omega_rad_s,alpha_rad_s2,q_ref_left_rad" ||
       fail "echo --format csv has no header"
     # The header and two samples, a line a point: the initial waveform has one, a window 100.
     lines=$(wc -l <"$work/echo_csv.out")
     ((lines >= 3 && lines <= 201)) || fail "echo --format csv printed $lines lines"
-    grep -q "^run_id=$run_id step=-1 protocol_version=2 build_id=.* step_count=2000 scenario_json=" \
+    grep -q "^run_id=$run_id step=-1 protocol_version=3 build_id=.* step_count=2000 scenario_json=" \
       "$work/echo_text.out" || fail "echo of kneecosim/config: unexpected text"
     compare_with_inproc paper --set cosim.t_end=2
     ;;

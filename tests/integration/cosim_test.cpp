@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "config/scenario_loader.h"
+#include "orchestrator/checkpoint_file.h"
 #include "orchestrator/participants.h"
 #include "orchestrator/sweep.h"
 #include "runtime/lockstep.h"
@@ -285,6 +286,98 @@ TEST(Jacobi, BytesOfTheJacobiSchemeDidNotChange) {
   EXPECT_EQ(CsvSha256(Cosim(LoadScenario(ScenarioPath("pedaling.toml"),
                                          {"cosim.scheme=jacobi", "crank.kinematics=planar"}))),
             "03c53f1693241001643b3c2af3843e26c145de2e2740cc744082fc782324f580");
+}
+
+/// Every restart point of an uninterrupted run of `s` (the rows, stats and checkpoints), then
+/// for a few of them a run going on from that point's checkpoint, written to JSON and read back
+/// as `kneecosim resume` does: its rows after the point and its stats must be the uninterrupted
+/// run's, bit for bit.
+void ExpectRestartsGiveTheSameBytes(const Scenario& s) {
+  std::vector<TrajectoryRow> full;
+  std::vector<RecorderCheckpoint> checkpoints;
+  const SteppingStats uninterrupted = RunInProcessCosim(
+      s, MakeParticipants(s),
+      StepIo{[&](std::int64_t, const TrajectoryRow& r) { full.push_back(r); }, {},
+             [&](const RecorderCheckpoint& c) { checkpoints.push_back(c); }, nullptr});
+  const std::int64_t every = s.CheckpointSteps();
+  ASSERT_EQ(static_cast<std::int64_t>(checkpoints.size()), (s.StepCount() - 1) / every);
+  for (std::size_t i = 0; i < checkpoints.size(); ++i) {
+    EXPECT_EQ(checkpoints[i].point.step, static_cast<std::int64_t>(i + 1) * every);
+  }
+  const std::size_t picks[] = {0, checkpoints.size() / 3, checkpoints.size() - 1};
+  for (const std::size_t pick : picks) {
+    CheckpointFile file;
+    file.checkpoint = checkpoints[pick];
+    const CheckpointFile back = CheckpointFromJson(CheckpointToJson(file), "test");
+    ASSERT_EQ(back.checkpoint.point.samples.size(), checkpoints[pick].point.samples.size());
+    const std::int64_t from = back.checkpoint.point.step;
+    std::vector<TrajectoryRow> rest;
+    const SteppingStats resumed = RunInProcessCosim(
+        s, MakeParticipants(s),
+        StepIo{[&](std::int64_t step, const TrajectoryRow& r) {
+                 EXPECT_EQ(step, from + 1 + static_cast<std::int64_t>(rest.size()));
+                 rest.push_back(r);
+               },
+               {}, {}, &back.checkpoint});
+    ASSERT_EQ(static_cast<std::int64_t>(rest.size()), s.StepCount() - from) << "from " << from;
+    std::vector<TrajectoryRow> joined(full.begin(), full.begin() + from + 1);
+    joined.insert(joined.end(), rest.begin(), rest.end());
+    EXPECT_EQ(CsvSha256(joined), CsvSha256(full)) << "resumed from step " << from;
+    EXPECT_EQ(resumed.scheme.iterations, uninterrupted.scheme.iterations);
+    EXPECT_EQ(resumed.scheme.windows, uninterrupted.scheme.windows);
+    EXPECT_EQ(resumed.scheme.waveforms, uninterrupted.scheme.waveforms);
+    EXPECT_EQ(resumed.scheme.iteration_histogram, uninterrupted.scheme.iteration_histogram);
+    EXPECT_EQ(resumed.scheme.max_residual_accepted, uninterrupted.scheme.max_residual_accepted);
+    EXPECT_EQ(resumed.first_step, from);
+  }
+}
+
+TEST(Restart, WaveformPedalingGoesOnFromAnyWindowStartToTheSameBytes) {
+  ExpectRestartsGiveTheSameBytes(
+      LoadScenario(ScenarioPath("pedaling.toml"), {"cosim.t_end=2"}));
+}
+
+TEST(Restart, WindowLongerThanTheDelayAndCheckpointsEveryOtherWindow) {
+  // W = 150 > tau / h: the restart point must hold the left leg's samples the tau link reads.
+  ExpectRestartsGiveTheSameBytes(LoadScenario(
+      ScenarioPath("pedaling.toml"),
+      {"cosim.t_end=3", "cosim.window=150", "cosim.checkpoint_every=300"}));
+}
+
+TEST(Restart, JacobiWithExtrapolationCheckpointsEveryTauOverH) {
+  const Scenario s = LoadScenario(ScenarioPath("pedaling.toml"),
+                                  {"cosim.t_end=1", "cosim.scheme=jacobi", "cosim.extrapolation=1"});
+  EXPECT_EQ(s.CheckpointSteps(), s.DelaySteps());
+  ExpectRestartsGiveTheSameBytes(s);
+}
+
+TEST(Restart, PaperScenarioFromTheFirstWindowKeepsTheLeftLegsHistory) {
+  // The first restart point (step 100) still reads the left leg's history t < 0 over tau.
+  ExpectRestartsGiveTheSameBytes(LoadScenario(ScenarioPath("paper.toml"), {"cosim.t_end=1"}));
+}
+
+TEST(Restart, CheckpointEveryMustBeAMultipleOfTheWindow) {
+  try {
+    LoadScenario(ScenarioPath("pedaling.toml"), {"cosim.checkpoint_every=150"});
+    FAIL() << "no ConfigError";
+  } catch (const ConfigError& error) {
+    const std::string what = error.what();
+    EXPECT_NE(what.find("cosim.checkpoint_every = 150"), std::string::npos) << what;
+    EXPECT_NE(what.find("multiple of the window, 100 steps"), std::string::npos) << what;
+  }
+}
+
+TEST(Restart, CheckpointFileRefusesWhatIsNotOne) {
+  EXPECT_THROW(CheckpointFromJson("{\"format\": 1}", "x/checkpoint"), ConfigError);
+  EXPECT_THROW(CheckpointFromJson("not json", "x/checkpoint"), ConfigError);
+  try {
+    CheckpointFromJson("{\"format\": 7}", "x/checkpoint");
+    FAIL();
+  } catch (const ConfigError& error) {
+    EXPECT_NE(std::string(error.what()).find("x/checkpoint: not a kneecosim checkpoint: format 7"),
+              std::string::npos)
+        << error.what();
+  }
 }
 
 }  // namespace

@@ -39,6 +39,7 @@ TEST(TopicAccess, EveryDdsTopicIsInTheTableWithTheRightRoles) {
       {bus::kCrankStateTopic, kCrank, kLeftLeg | kRightLeg | kOrchestrator},
       {bus::kDoneTopic, kParticipants, kOrchestrator},
       {bus::kAbortTopic, kAllRoles, kAllRoles},
+      {bus::kRollbackTopic, kOrchestrator, kParticipants},
   };
   for (const Expected& e : expected) {
     const TopicAccess* row = Find(e.topic);

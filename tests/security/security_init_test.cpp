@@ -297,18 +297,21 @@ TEST_F(SecurityInitTest, PermissionsGrantEachIdentityExactlyItsTopics) {
   EXPECT_EQ(TopicsOf(GrantOf(permissions, "left_leg"), "publish"), left_leg_publishes);
   const std::vector<std::string> left_leg_subscribes{
       "kneecosim/announce_ack",    "kneecosim/config",      "kneecosim/grant",
-      "kneecosim/right_leg/state", "kneecosim/crank/state", "kneecosim/abort"};
+      "kneecosim/right_leg/state", "kneecosim/crank/state", "kneecosim/abort",
+      "kneecosim/rollback"};
   EXPECT_EQ(TopicsOf(GrantOf(permissions, "left_leg"), "subscribe"), left_leg_subscribes);
   const std::vector<std::string> right_leg_subscribes{
       "kneecosim/announce_ack",   "kneecosim/config",      "kneecosim/grant",
-      "kneecosim/left_leg/state", "kneecosim/crank/state", "kneecosim/abort"};
+      "kneecosim/left_leg/state", "kneecosim/crank/state", "kneecosim/abort",
+      "kneecosim/rollback"};
   EXPECT_EQ(TopicsOf(GrantOf(permissions, "right_leg"), "subscribe"), right_leg_subscribes);
   const std::vector<std::string> crank_publishes{"kneecosim/announce", "kneecosim/ready",
                                                  "kneecosim/crank/state", "kneecosim/done",
                                                  "kneecosim/abort"};
   EXPECT_EQ(TopicsOf(GrantOf(permissions, "crank"), "publish"), crank_publishes);
   const std::vector<std::string> orchestrator_publishes{
-      "kneecosim/announce_ack", "kneecosim/config", "kneecosim/grant", "kneecosim/abort"};
+      "kneecosim/announce_ack", "kneecosim/config", "kneecosim/grant", "kneecosim/abort",
+      "kneecosim/rollback"};
   EXPECT_EQ(TopicsOf(GrantOf(permissions, "orchestrator"), "publish"), orchestrator_publishes);
   EXPECT_EQ(TopicsOf(GrantOf(permissions, "observer"), "publish"), std::vector<std::string>{});
   EXPECT_EQ(TopicsOf(GrantOf(permissions, "observer"), "subscribe"),

@@ -238,7 +238,7 @@ struct DdsOrchestrator::Impl {
   std::string LostMessage(Role lost) const {
     const JoinedParticipant& p = joined.at(lost);
     const std::string last_row = complete_rows > 0
-                                     ? fmt::format("step {} (t = {} s)", complete_rows - 1,
+                                     ? fmt::format("step {} (t = {:.6g} s)", complete_rows - 1,
                                                    scenario.TimeAt(complete_rows - 1))
                                      : std::string("none (the run had not started)");
     return fmt::format(
@@ -470,6 +470,7 @@ struct DdsOrchestrator::Impl {
       Role role;
       JoinedParticipant before;
       std::string loss;  ///< LostMessage at the time
+      WriterId writer;   ///< the lost process's DDS participant
     };
     std::vector<Replaced> replaced;
     const auto take = [&](const std::vector<Role>& roles) {
@@ -486,7 +487,7 @@ struct DdsOrchestrator::Impl {
                    "{})\n",
                    loss, options.rejoin_timeout_s, RoleName(role), restarts_used,
                    options.restarts);
-        replaced.push_back({role, joined.at(role), loss});
+        replaced.push_back({role, joined.at(role), loss, accepted_writers.at(role)});
         joined.erase(role);
       }
     };
@@ -509,6 +510,20 @@ struct DdsOrchestrator::Impl {
       if (const std::vector<Role> more = LostParticipants(); !more.empty()) {
         take(more);
         continue;
+      }
+      // A lost process that was only silent (stopped, starved of CPU) and is back before a
+      // replacement came takes its own place: it rolls back like everyone else.
+      for (const Replaced& r : replaced) {
+        if (joined.contains(r.role)) continue;
+        const ParticipantId& process = accepted_writers.at(r.role);
+        const bool back = r.role == Role::kCrank ? crank_reader.MatchedWith(process)
+                                                 : LegReader(r.role)->MatchedWith(process);
+        if (back && process == r.writer) {
+          fmt::print(stderr, "kneecosim-orchestrator: {} ({}) is back: it takes its own place\n",
+                     RoleName(r.role), Describe(r.before.host, r.before.pid));
+          joined.emplace(r.role, r.before);
+          last_accept = Clock::now();
+        }
       }
       if (JoinMissing().empty()) break;
       const auto now = Clock::now();
@@ -557,17 +572,28 @@ struct DdsOrchestrator::Impl {
   }
 
   SteppingStats Step(const StepIo& io, nlohmann::ordered_json& extra) {
+    std::unique_ptr<WindowRecorder> recorder;
+    try {
+      return Step(io, extra, recorder);
+    } catch (...) {
+      if (recorder) recorder->FinalCheckpoint();  // kneecosim resume goes on from it
+      throw;
+    }
+  }
+
+  SteppingStats Step(const StepIo& io, nlohmann::ordered_json& extra,
+                     std::unique_ptr<WindowRecorder>& recorder) {
     const std::int64_t step_count = scenario.StepCount();
     const std::int64_t last_step = step_count - 1;
     const CouplingPlan plan(scenario);
-    auto recorder =
-        std::make_unique<WindowRecorder>(scenario, plan, io.sink, io.checkpoint, io.resume);
+    recorder = std::make_unique<WindowRecorder>(scenario, plan, io.sink, io.checkpoint, io.resume);
     const std::int64_t first = io.resume != nullptr ? io.resume->point.step : 0;
     if (io.resume != nullptr) PublishRollback(io.resume->point, epoch);
     // Grant at least three windows ahead: a participant that reads only converged windows (the
     // right leg on the tau link) may work a window behind the others.
     const std::int64_t lead = std::max(grant_lead, 3 * scenario.WindowSteps());
-    auto start = Clock::now();
+    const auto loop_start = Clock::now();
+    auto start = loop_start;  // pacing restarts at a rollback
     std::int64_t paced_from = first;  // pacing counts from the step stepping (re)started at
     const auto paced = [&](std::int64_t wanted) {
       if (options.pace <= 0.0) return wanted;
@@ -618,9 +644,7 @@ struct DdsOrchestrator::Impl {
       if (std::vector<Role> lost = LostParticipants(); !lost.empty()) {
         if (options.restarts <= 0) ThrowIfOver();
         // Roll back to the newest restart point the recorder passed (t = 0 if none yet).
-        const RecorderCheckpoint* latest = recorder->latest_checkpoint();
-        const std::optional<RecorderCheckpoint> checkpoint =
-            latest != nullptr ? std::optional<RecorderCheckpoint>(*latest) : std::nullopt;
+        const std::optional<RecorderCheckpoint> checkpoint = recorder->latest_checkpoint();
         Rejoin(lock, std::move(lost), checkpoint ? &*checkpoint : nullptr, granted, extra);
         lock.unlock();
         recorder = std::make_unique<WindowRecorder>(scenario, plan, io.sink, io.checkpoint,
@@ -655,7 +679,7 @@ struct DdsOrchestrator::Impl {
                                         recorder->Missing()));
       }
     }
-    const std::chrono::duration<double> elapsed = Clock::now() - start;
+    const std::chrono::duration<double> elapsed = Clock::now() - loop_start;
     if (io.progress) io.progress({step_count, recorder->window(), recorder->iteration()});
     const SchemeStats scheme_stats = recorder->stats();
     if (!refused.empty()) extra["refused_participants"] = refused;
@@ -781,6 +805,12 @@ void DdsOrchestrator::RequestStop(const std::string& reason) {
 
 std::vector<std::string> DdsOrchestrator::Addresses(const JoinedParticipant& participant) const {
   return impl_->domain.RemoteAddresses(participant.host, participant.pid);
+}
+
+std::vector<JoinedParticipant> DdsOrchestrator::Participants() const {
+  std::vector<JoinedParticipant> participants;
+  for (const auto& [role, participant] : impl_->joined) participants.push_back(participant);
+  return participants;
 }
 
 OrchestratorCounters DdsOrchestrator::counters() const {

@@ -74,6 +74,10 @@ class DdsOrchestrator {
 
   OrchestratorCounters counters() const;
 
+  /// The participants in the run now (after Join; after a restart, the replacements). Call it
+  /// from the thread that steps.
+  std::vector<JoinedParticipant> Participants() const;
+
   /// The IPv4 addresses `participant` announced in DDS discovery (its UDPv4 unicast locators;
   /// empty if it uses no UDP), for run.json: on several hosts they tell the processes apart.
   std::vector<std::string> Addresses(const JoinedParticipant& participant) const;

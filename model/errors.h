@@ -38,4 +38,11 @@ class ProtocolError : public Error {
   using Error::Error;
 };
 
+/// A window of the waveform iteration did not converge in cosim.max_iterations (SPEC 3a: the
+/// window, its time span, the iterations and each role's residual).
+class ConvergenceError : public Error {
+ public:
+  using Error::Error;
+};
+
 }  // namespace kneecosim

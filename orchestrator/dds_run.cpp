@@ -29,13 +29,16 @@ Stepper DdsStepper(DdsOrchestrator& orchestrator, std::vector<JoinedParticipant>
   return [&orchestrator, participants = std::move(participants), options, grant_lead](
              const StepIo& io, nlohmann::ordered_json& participants_json,
              nlohmann::ordered_json& extra) {
-    participants_json = nlohmann::ordered_json::array();
-    for (const JoinedParticipant& p : participants) {
-      participants_json.push_back({{"role", RoleName(p.role)},
-                                   {"host", p.host},
-                                   {"pid", p.pid},
-                                   {"addresses", orchestrator.Addresses(p)}});
-    }
+    const auto list = [&](const std::vector<JoinedParticipant>& joined) {
+      participants_json = nlohmann::ordered_json::array();
+      for (const JoinedParticipant& p : joined) {
+        participants_json.push_back({{"role", RoleName(p.role)},
+                                     {"host", p.host},
+                                     {"pid", p.pid},
+                                     {"addresses", orchestrator.Addresses(p)}});
+      }
+    };
+    list(participants);
     extra["dds_domain"] = options.domain_id;
     extra["dds_transport"] = DdsTransportName(options.transport);
     extra["dds_security"] = !options.security_dir.empty();
@@ -44,6 +47,7 @@ Stepper DdsStepper(DdsOrchestrator& orchestrator, std::vector<JoinedParticipant>
     extra["grant_lead"] = grant_lead;
     try {
       const SteppingStats stats = orchestrator.Step(io, extra);
+      if (extra.contains("restarts")) list(orchestrator.Participants());  // the replacements
       RecordCounters(orchestrator.counters(), extra);
       return stats;
     } catch (const std::exception& error) {

@@ -161,10 +161,10 @@ RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
   json["started_at"] = UtcTimestamp();
 
   std::unique_ptr<TrajectoryWriter> writer_owner =
-      description.resume != nullptr
-          ? std::make_unique<TrajectoryWriter>(folder, description.resume->checkpoint.point.step + 1,
-                                               description.resume->trajectory_bytes)
-          : std::make_unique<TrajectoryWriter>(folder);
+      description.resume != nullptr ? std::make_unique<TrajectoryWriter>(
+                                          folder, description.resume->checkpoint.point.step + 1,
+                                          description.resume->trajectory_bytes)
+                                    : std::make_unique<TrajectoryWriter>(folder);
   TrajectoryWriter& writer = *writer_owner;
   std::map<std::int64_t, TrajectoryRow> marks;
   std::map<std::int64_t, bool> wanted;
@@ -186,10 +186,10 @@ RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
 
   // Checkpoints: every restart point in memory, the newest in the file at most every
   // checkpoint_interval_s (and when the run aborts), the rows up to it flushed first.
-  const double loop_before = description.resume != nullptr ? description.resume->loop_wall_time_s
-                                                           : 0.0;
-  nlohmann::ordered_json resumes = description.resume != nullptr ? description.resume->resumes
-                                                                 : nlohmann::ordered_json::array();
+  const double loop_before =
+      description.resume != nullptr ? description.resume->loop_wall_time_s : 0.0;
+  nlohmann::ordered_json resumes =
+      description.resume != nullptr ? description.resume->resumes : nlohmann::ordered_json::array();
   if (description.resume != nullptr) {
     resumes.push_back({{"from_step", description.resume->checkpoint.point.step},
                        {"from_window", description.resume->checkpoint.point.window},
@@ -198,49 +198,56 @@ RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
                        {"resumed_at", UtcTimestamp()}});
   }
   CheckpointPolicy policy(description.checkpoint_interval_s);
-  std::optional<CheckpointFile> latest;
-  bool latest_written = true;
+  CheckpointFile file;  // what every checkpoint file of this run says besides its restart point
+  file.build_id = description.build_id;
+  file.run_id = description.run_id;
+  // Absolute: kneecosim resume may run from another folder.
+  file.scenario_file = description.scenario_file.empty()
+                           ? std::string()
+                           : fs::absolute(description.scenario_file).lexically_normal().string();
+  file.overrides = description.overrides;
+  file.scenario_hash = ScenarioHash(scenario);
+  file.mode = description.mode;
+  file.transport = description.transport;
+  file.dds = description.dds;
+  file.resumes = resumes;
+  // trajectory.csv.partial's length at each restart point passed since the last file written
+  // (a point passed again after a rollback has later rows behind it already).
+  std::map<std::int64_t, std::uint64_t> bytes_at;
+  std::int64_t written_step =
+      description.resume != nullptr ? description.resume->checkpoint.point.step : -1;
   const auto loop_started = std::chrono::steady_clock::now();
-  const auto write_latest = [&] {
+  const CheckpointCallback on_checkpoint = [&](std::int64_t step,
+                                               const std::function<RecorderCheckpoint()>& take,
+                                               bool final) {
+    if (step + 1 == writer.rows()) bytes_at.emplace(step, writer.bytes());
+    if (step <= written_step || (!final && !policy.Due())) return;
+    const auto bytes = bytes_at.find(step);
+    if (bytes == bytes_at.end()) return;  // its length is not known: keep the file there is
     const auto t0 = std::chrono::steady_clock::now();
-    writer.Flush();
-    latest->restarts = extra.contains("restarts") ? extra["restarts"]
-                                                  : nlohmann::ordered_json::array();
-    latest->written_at = UtcTimestamp();
-    WriteCheckpoint(folder, *latest);
-    latest_written = true;
-    policy.Written(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-  };
-  const CheckpointCallback on_checkpoint = [&](const RecorderCheckpoint& checkpoint) {
-    // Passed again after a rollback, with later rows already written: the newest one kept
-    // stays (its byte count is that of its own row).
-    if (checkpoint.point.step + 1 < writer.rows()) return;
-    if (!latest) {
-      latest.emplace();
-      latest->build_id = description.build_id;
-      latest->run_id = description.run_id;
-      // Absolute: kneecosim resume may run from another folder.
-      latest->scenario_file = description.scenario_file.empty()
-                                  ? std::string()
-                                  : fs::absolute(description.scenario_file).lexically_normal().string();
-      latest->overrides = description.overrides;
-      latest->scenario_hash = ScenarioHash(scenario);
-      latest->mode = description.mode;
-      latest->transport = description.transport;
-      latest->dds = description.dds;
-      latest->resumes = resumes;
+    try {
+      writer.Flush();
+      file.checkpoint = take();
+      file.trajectory_bytes = bytes->second;
+      file.loop_wall_time_s =
+          loop_before + std::chrono::duration<double>(t0 - loop_started).count();
+      file.restarts =
+          extra.contains("restarts") ? extra["restarts"] : nlohmann::ordered_json::array();
+      file.written_at = UtcTimestamp();
+      WriteCheckpoint(folder, file);
+    } catch (const std::exception& error) {
+      // A checkpoint is worth less than the run: said, and tried again at the next one.
+      fmt::print(stderr, "kneecosim: cannot write the checkpoint: {}\n", error.what());
+      return;
     }
-    latest->checkpoint = checkpoint;
-    latest->trajectory_bytes = writer.bytes();
-    latest->loop_wall_time_s =
-        loop_before +
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - loop_started).count();
-    latest_written = false;
-    if (policy.Due()) write_latest();
+    written_step = step;
+    bytes_at.erase(bytes_at.begin(), bytes_at.upper_bound(step));
+    policy.Written(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   };
   RecorderCheckpoint resume_point;
   if (description.resume != nullptr) resume_point = description.resume->checkpoint;
-  const StepIo io{sink, progress, description.mode == "cosim" ? on_checkpoint : CheckpointCallback{},
+  const StepIo io{sink, progress,
+                  description.mode == "cosim" ? on_checkpoint : CheckpointCallback{},
                   description.resume != nullptr ? &resume_point : nullptr};
   try {
     result.stats = stepper(io, participants, extra);
@@ -252,11 +259,6 @@ RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
   } catch (const std::exception& error) {
     progress_line.Finish();
     result.error = ExplainFailure(error.what());
-    try {
-      if (latest && !latest_written) write_latest();  // resume loses nothing it had
-    } catch (const std::exception& checkpoint_error) {
-      fmt::print(stderr, "kneecosim: cannot write the checkpoint: {}\n", checkpoint_error.what());
-    }
     result.trajectory = writer.Abandon();
   }
   json["steps"] = result.completed ? result.stats.steps : writer.rows() > 0 ? writer.rows() - 1 : 0;
@@ -312,9 +314,8 @@ RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
                    result.stats.first_step, result.stats.steps, result.stats.loop_wall_time_s,
                    result.stats.StepsPerSecond());
       } else {
-        fmt::print("{}: {} steps in {:.3f} s ({:.0f} steps/s)\n", scenario.name,
-                   result.stats.steps, result.stats.loop_wall_time_s,
-                   result.stats.StepsPerSecond());
+        fmt::print("{}: {} steps in {:.3f} s ({:.0f} steps/s)\n", scenario.name, result.stats.steps,
+                   result.stats.loop_wall_time_s, result.stats.StepsPerSecond());
       }
       if (description.mode == "cosim") PrintScheme(scenario, result.stats);
       fmt::print("trajectory: {}\nrun record: {}\n", result.trajectory.string(),
@@ -324,9 +325,9 @@ RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
     } else {
       fmt::print(stderr, "kneecosim: run aborted: {}\npartial output kept in {}\n", result.error,
                  folder.string());
-      if (latest) {
-        fmt::print(stderr, "go on from step {} with: kneecosim resume {}\n",
-                   latest->checkpoint.point.step, folder.string());
+      if (written_step >= 0 && fs::exists(folder / kCheckpointFileName)) {
+        fmt::print(stderr, "go on from step {} with: kneecosim resume {}\n", written_step,
+                   folder.string());
       }
     }
   }
@@ -340,12 +341,12 @@ Stepper InProcessStepper(const Scenario& scenario, double pace) {
 }
 
 Stepper MonolithicStepper(const Scenario& scenario) {
-  return [scenario](const StepIo& io, nlohmann::ordered_json& participants,
-                    nlohmann::ordered_json&) {
-    participants = nlohmann::ordered_json::array(
-        {{{"role", "monolithic"}, {"host", HostName()}, {"pid", getpid()}}});
-    return RunMonolithic(scenario, io.sink, io.progress);
-  };
+  return
+      [scenario](const StepIo& io, nlohmann::ordered_json& participants, nlohmann::ordered_json&) {
+        participants = nlohmann::ordered_json::array(
+            {{{"role", "monolithic"}, {"host", HostName()}, {"pid", getpid()}}});
+        return RunMonolithic(scenario, io.sink, io.progress);
+      };
 }
 
 }  // namespace kneecosim

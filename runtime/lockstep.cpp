@@ -66,53 +66,59 @@ SteppingStats RunInProcessCosim(const Scenario& scenario,
   // uncoupled participant would otherwise integrate the whole run before the first row is
   // written (memory, progress and signals all wait for rows).
   const std::int64_t lead = std::max<std::int64_t>(256, 3 * scenario.WindowSteps());
-  while (true) {
-    const double elapsed =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    const std::int64_t paced = std::min(first + PacedGrant(scenario, pace, elapsed) - 1, last_step);
-    const std::int64_t granted = std::min(paced, recorder.next_row() - 1 + lead);
-    bool progressed = false;
-    for (Node& node : nodes) {
-      for (const Waveform& waveform : node.driver->Advance(granted)) {
-        progressed = true;
-        for (Node& other : nodes) {
-          if (&other == &node) continue;
-          if (std::find(other.heard.begin(), other.heard.end(), waveform.role) !=
-              other.heard.end()) {
-            other.store->Insert(waveform);
+  try {
+    while (true) {
+      const double elapsed =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      const std::int64_t paced =
+          std::min(first + PacedGrant(scenario, pace, elapsed) - 1, last_step);
+      const std::int64_t granted = std::min(paced, recorder.next_row() - 1 + lead);
+      bool progressed = false;
+      for (Node& node : nodes) {
+        for (const Waveform& waveform : node.driver->Advance(granted)) {
+          progressed = true;
+          for (Node& other : nodes) {
+            if (&other == &node) continue;
+            if (std::find(other.heard.begin(), other.heard.end(), waveform.role) !=
+                other.heard.end()) {
+              other.store->Insert(waveform);
+            }
+          }
+          recorder.Add(waveform);
+        }
+      }
+      if (progress && (recorder.next_row() - reported >= 256 || recorder.done())) {
+        reported = recorder.next_row();
+        progress({std::max<std::int64_t>(recorder.next_row() - 1, 0), recorder.window(),
+                  recorder.iteration()});
+      }
+      const bool all_done =
+          std::all_of(nodes.begin(), nodes.end(), [](const Node& n) { return n.driver->done(); });
+      if (all_done && recorder.done()) break;
+      if (!progressed) {
+        if (paced < last_step && granted == paced) {
+          // Paced: wait for the next step's wall time.
+          const double next_s =
+              PacedWallTime(scenario, pace, granted + 1 - first + PaceGranularity(scenario));
+          std::this_thread::sleep_until(
+              start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                          std::chrono::duration<double>(next_s)));
+          continue;
+        }
+        std::vector<std::string> waiting;
+        for (const Node& node : nodes) {
+          if (!node.driver->done()) {
+            waiting.push_back(fmt::format("{} waits for {}", RoleName(node.participant->role()),
+                                          node.driver->Waiting(granted)));
           }
         }
-        recorder.Add(waveform);
+        throw ProtocolError(fmt::format("in-process run stalled: {}; {}", fmt::join(waiting, "; "),
+                                        recorder.Missing()));
       }
     }
-    if (progress && (recorder.next_row() - reported >= 256 || recorder.done())) {
-      reported = recorder.next_row();
-      progress({std::max<std::int64_t>(recorder.next_row() - 1, 0), recorder.window(),
-                recorder.iteration()});
-    }
-    const bool all_done =
-        std::all_of(nodes.begin(), nodes.end(), [](const Node& n) { return n.driver->done(); });
-    if (all_done && recorder.done()) break;
-    if (!progressed) {
-      if (paced < last_step && granted == paced) {
-        // Paced: wait for the next step's wall time.
-        const double next_s =
-            PacedWallTime(scenario, pace, granted + 1 - first + PaceGranularity(scenario));
-        std::this_thread::sleep_until(
-            start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                        std::chrono::duration<double>(next_s)));
-        continue;
-      }
-      std::vector<std::string> waiting;
-      for (const Node& node : nodes) {
-        if (!node.driver->done()) {
-          waiting.push_back(fmt::format("{} waits for {}", RoleName(node.participant->role()),
-                                        node.driver->Waiting(granted)));
-        }
-      }
-      throw ProtocolError(fmt::format("in-process run stalled: {}; {}", fmt::join(waiting, "; "),
-                                      recorder.Missing()));
-    }
+  } catch (...) {
+    recorder.FinalCheckpoint();  // kneecosim resume goes on from the newest restart point
+    throw;
   }
   const std::chrono::duration<double> elapsed = std::chrono::steady_clock::now() - start;
   return {step_count, elapsed.count(), recorder.stats(), first};

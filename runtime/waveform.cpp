@@ -309,6 +309,7 @@ void WaveformStore::Reset(const RestartPoint& point) {
 RestartPoint WaveformStore::Collect(std::int64_t window) const {
   const WindowSpan span = WindowAt(scenario_, window);
   RestartPoint point{window, span.first_step, {}};
+  point.samples.reserve(3 * static_cast<std::size_t>(scenario_.DelaySteps() + 3));
   for (const Role role : kAllRoles) {
     if (Converged(role, span.first_step) == nullptr) {
       throw ProtocolError(fmt::format("no restart point at {}: the {}'s converged sample of step {} "

@@ -107,13 +107,6 @@ struct WindowDecision {
   int iteration = 1;
 };
 
-/// Why a window did not converge (SPEC 3a: the window, its time span, the iterations and each
-/// role's residual).
-class ConvergenceError : public Error {
- public:
-  using Error::Error;
-};
-
 /// Every waveform a participant (or the recorder) has received, and the converged samples by
 /// (role, step). Waveforms of a role that does not iterate are converged on arrival; those of
 /// the others once their window is decided.

@@ -175,7 +175,23 @@ WindowRecorder::WindowRecorder(const Scenario& scenario, const CouplingPlan& pla
     counted_windows_ = resume->point.window;
     seen_settled_ = resume->point.window;
     stats_ = resume->stats;
-    latest_ = *resume;
+    latest_window_ = resume->point.window;
+    latest_stats_ = resume->stats;
+  }
+}
+
+std::optional<RecorderCheckpoint> WindowRecorder::latest_checkpoint() const {
+  if (latest_window_ < 0) return std::nullopt;
+  return RecorderCheckpoint{store_.Collect(latest_window_), latest_stats_};
+}
+
+void WindowRecorder::FinalCheckpoint() const {
+  if (!on_checkpoint_ || latest_window_ < 0) return;
+  try {
+    on_checkpoint_(WindowAt(scenario_, latest_window_).first_step,
+                   [this] { return *latest_checkpoint(); }, true);
+  } catch (const std::exception&) {
+    // The run is failing anyway; its own error is the one to report.
   }
 }
 
@@ -242,13 +258,18 @@ void WindowRecorder::Emit() {
       Count(counted_windows_++);
     }
     if (row > 0 && row < scenario_.StepCount() && row % checkpoint_steps == 0) {
-      latest_ = RecorderCheckpoint{store_.Collect(row / window_steps), stats_};
-      if (on_checkpoint_) on_checkpoint_(*latest_);
+      latest_window_ = row / window_steps;
+      latest_stats_ = stats_;
+      if (on_checkpoint_) {
+        on_checkpoint_(row, [this] { return *latest_checkpoint(); }, false);
+      }
     }
   }
   if (next_row_ != before) {
-    // Keep what a restart point at the last row emitted holds, and the window of that row.
-    store_.DiscardBefore(next_row_ - 1 - scenario_.DelaySteps() - 2,
+    // Keep what the newest restart point holds, and the window of the last row emitted.
+    const std::int64_t kept_from =
+        latest_window_ >= 0 ? WindowAt(scenario_, latest_window_).first_step : next_row_ - 1;
+    store_.DiscardBefore(kept_from - scenario_.DelaySteps() - 2,
                          (next_row_ - 1) / window_steps - 1);
   }
 }

@@ -86,8 +86,12 @@ struct RecorderCheckpoint {
   RestartPoint point;
   SchemeStats stats;
 };
-/// Called right after the row of a restart point went to the row sink.
-using CheckpointCallback = std::function<void(const RecorderCheckpoint& checkpoint)>;
+/// A restart point passed: its step (its row went to the row sink just before), and `take`,
+/// which makes the RecorderCheckpoint (its samples are copied only if someone asks: a restart
+/// point passes every window). `final`: the stepping is about to fail; this is the newest point
+/// passed, its last chance to be kept. `take` is valid during the call only.
+using CheckpointCallback = std::function<void(
+    std::int64_t step, const std::function<RecorderCheckpoint()>& take, bool final)>;
 
 /// The orchestrator's recorder: every row of trajectory.csv from converged samples only.
 class WindowRecorder {
@@ -109,10 +113,11 @@ class WindowRecorder {
   /// step each role has published converged, for "who is missing" messages.
   std::string Missing() const;
   const SchemeStats& stats() const { return stats_; }
-  /// The newest restart point passed (or resumed from); null before the first.
-  const RecorderCheckpoint* latest_checkpoint() const {
-    return latest_ ? &*latest_ : nullptr;
-  }
+  /// The newest restart point passed (or resumed from); nullopt before the first.
+  std::optional<RecorderCheckpoint> latest_checkpoint() const;
+  /// Hands the newest restart point to the checkpoint callback as the final one (the stepping
+  /// failed); never throws.
+  void FinalCheckpoint() const;
 
  private:
   void Emit();
@@ -129,7 +134,10 @@ class WindowRecorder {
   int newest_iteration_ = 0;
   std::map<std::int64_t, std::int64_t> waveforms_of_window_;  ///< not yet counted
   SchemeStats stats_;
-  std::optional<RecorderCheckpoint> latest_;
+  /// The newest restart point passed: its window (-1: none) and the counts there. Its samples
+  /// stay in the store (nothing before its step - tau/h - 2 is discarded).
+  std::int64_t latest_window_ = -1;
+  SchemeStats latest_stats_;
 };
 
 }  // namespace kneecosim

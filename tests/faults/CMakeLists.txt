@@ -46,3 +46,47 @@ kneecosim_faults_test(nan_state 138 40 numerical nan)
 kneecosim_faults_test(inf_state 139 40 numerical inf)
 # 6. Output safety: an existing folder is never overwritten (a crash's partial output: above).
 kneecosim_faults_test(no_overwrite 140 20 no_overwrite)
+
+# 7. Restarts, checkpoints and resume (tests/faults/restart_test.sh): participants killed and
+# replaced, the orchestrator killed and the run resumed, kills inside a checkpoint write,
+# refused resumes and replacements; every completed run byte-identical to an uninterrupted
+# in-process run. Domains 142..157.
+set(KNEECOSIM_RESTART_TEST ${CMAKE_CURRENT_SOURCE_DIR}/restart_test.sh)
+
+# kneecosim_restart_test(NAME DOMAIN TIMEOUT_S CASE ARGS...)
+function(kneecosim_restart_test name domain timeout)
+  add_test(NAME faults.${name}
+    COMMAND bash ${KNEECOSIM_RESTART_TEST} $<TARGET_FILE_DIR:kneecosim> ${PROJECT_SOURCE_DIR}/scenarios
+            ${domain} ${ARGN})
+  set_tests_properties(faults.${name} PROPERTIES LABELS faults TIMEOUT ${timeout} RUN_SERIAL TRUE)
+endfunction()
+
+# kill -9 of each participant at a random row (SEED; two per role, an early and a late row):
+# one restart, same bytes.
+kneecosim_restart_test(restart_left_leg_1 142 40 kill left-leg 1)
+kneecosim_restart_test(restart_left_leg_2 143 40 kill left-leg 13)
+kneecosim_restart_test(restart_right_leg_1 144 40 kill right-leg 15)
+kneecosim_restart_test(restart_right_leg_2 145 40 kill right-leg 11)
+kneecosim_restart_test(restart_crank_1 146 40 kill crank 9)
+kneecosim_restart_test(restart_crank_2 147 40 kill crank 18)
+kneecosim_restart_test(restart_two_kills 148 45 two_kills left-leg crank 7)
+kneecosim_restart_test(restarts_used_up 149 45 keeps_dying right-leg)
+kneecosim_restart_test(resume_after_orchestrator_kill 150 45 orchestrator_resume)
+kneecosim_restart_test(kill_in_checkpoint 151 60 kill_in_checkpoint)
+kneecosim_restart_test(resume_inproc_kill 152 30 inproc_resume 8)
+kneecosim_restart_test(resume_refusals 153 40 resume_refusals)
+kneecosim_restart_test(hand_replacement 154 40 hand_replacement crank)
+kneecosim_restart_test(replacement_other_build 155 45 other_build right-leg)
+kneecosim_restart_test(rejoin_timeout 156 40 rejoin_timeout left-leg)
+# /dev/shm after two runs with a restart each, --dds-transport default (private /dev/shm: needs
+# `unshare -m`; skipped without it).
+kneecosim_restart_test(shm_after_restarts 157 90 shm)
+set_tests_properties(faults.shm_after_restarts PROPERTIES SKIP_RETURN_CODE 77)
+
+# 8. Load (tests/faults/load_test.sh): eight paced pedaling runs at once on domain 158, one
+# participant of two of them (two roles) killed and replaced: each byte-identical to inproc,
+# exactly the two restarts in run.json, no process left. About 100 s.
+add_test(NAME faults.load_eight_runs
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/load_test.sh $<TARGET_FILE_DIR:kneecosim>
+          ${PROJECT_SOURCE_DIR}/scenarios 158)
+set_tests_properties(faults.load_eight_runs PROPERTIES LABELS faults TIMEOUT 240 RUN_SERIAL TRUE)

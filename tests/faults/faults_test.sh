@@ -41,9 +41,6 @@ case_name=$4
 shift 4
 start_work
 
-now() { date +%s.%N; }
-elapsed() { echo "$(now) - $1" | bc; }
-less_than() { (($(echo "$1 < $2" | bc))); }
 
 # Waits up to 10 s for `kneecosim run` ($launcher) to exit non-zero and leave no child; sets
 # `exited` to the seconds since $1 (a `now` timestamp).
@@ -53,27 +50,6 @@ await_failed_run() {
   exited=$(elapsed "$1")
   [[ $status -ne 0 && $status -ne 124 ]] || fail "kneecosim run exited with $status"
   assert_no_child_left
-}
-
-# Waits up to $3 s until file $1 has at least $2 lines.
-wait_for_rows() {
-  local file=$1 rows=$2 seconds=$3
-  local deadline=$((SECONDS + seconds))
-  until [[ -f $file ]] && (($(wc -l <"$file") >= rows)); do
-    ((SECONDS >= deadline)) && fail "waited $seconds s for $rows rows in $file"
-    sleep 0.02
-  done
-}
-
-# The pid of child executable $2 of process $1.
-child_pid() {
-  local parent=$1 name=$2 deadline=$((SECONDS + 10)) pid
-  while true; do
-    pid=$(pgrep -P "$parent" -f "^$bin/$name( |$)" | head -1)
-    [[ -n $pid ]] && { echo "$pid"; return; }
-    ((SECONDS >= deadline)) && return 1
-    sleep 0.02
-  done
 }
 
 # Starts `kneecosim run` of the paper scenario (long) in the background: $launcher, $log. With

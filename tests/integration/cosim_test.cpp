@@ -298,7 +298,12 @@ void ExpectRestartsGiveTheSameBytes(const Scenario& s) {
   const SteppingStats uninterrupted = RunInProcessCosim(
       s, MakeParticipants(s),
       StepIo{[&](std::int64_t, const TrajectoryRow& r) { full.push_back(r); }, {},
-             [&](const RecorderCheckpoint& c) { checkpoints.push_back(c); }, nullptr});
+             [&](std::int64_t step, const std::function<RecorderCheckpoint()>& take, bool final) {
+               EXPECT_FALSE(final);
+               checkpoints.push_back(take());
+               EXPECT_EQ(checkpoints.back().point.step, step);
+             },
+             nullptr});
   const std::int64_t every = s.CheckpointSteps();
   ASSERT_EQ(static_cast<std::int64_t>(checkpoints.size()), (s.StepCount() - 1) / every);
   for (std::size_t i = 0; i < checkpoints.size(); ++i) {

@@ -68,3 +68,29 @@ check_summary() {
   echo "$1: $passed passed, $failed failed"
   test "$failed" -eq 0
 }
+
+# Wall-clock timestamps and their differences, in seconds (the "measured:" lines).
+now() { date +%s.%N; }
+elapsed() { echo "$(now) - $1" | bc; }
+less_than() { (($(echo "$1 < $2" | bc))); }
+
+# Waits up to $3 s until file $1 has at least $2 lines.
+wait_for_rows() {
+  local file=$1 rows=$2 seconds=$3
+  local deadline=$((SECONDS + seconds))
+  until [[ -f $file ]] && (($(wc -l <"$file") >= rows)); do
+    ((SECONDS >= deadline)) && fail "waited $seconds s for $rows rows in $file"
+    sleep 0.02
+  done
+}
+
+# The pid of child executable $2 (in $bin) of process $1, waiting up to 10 s for it.
+child_pid() {
+  local parent=$1 name=$2 deadline=$((SECONDS + 10)) pid
+  while true; do
+    pid=$(pgrep -P "$parent" -f "^$bin/$name( |$)" | head -1)
+    [[ -n $pid ]] && { echo "$pid"; return; }
+    ((SECONDS >= deadline)) && return 1
+    sleep 0.02
+  done
+}

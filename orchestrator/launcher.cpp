@@ -78,6 +78,9 @@ void RecordLostOrchestrator(const DdsLaunch& launch, pid_t pid, const std::strin
   WriteRunJson(folder, json);
   fmt::print(stderr, "kneecosim: run aborted: {}\npartial output kept in {}\n", reason,
              folder.string());
+  if (fs::exists(folder / "checkpoint")) {
+    fmt::print(stderr, "go on from its checkpoint with: kneecosim resume {}\n", folder.string());
+  }
 }
 
 }  // namespace

@@ -283,20 +283,25 @@ int main(int argc, char** argv) {
   resume->add_option("run_dir", resume_options.folder, "The run's output folder")->required();
   resume->add_option("--domain", resume_options.domain, "DDS domain id (default: the run's)")
       ->check(WholeNumberIn(0, 232));
-  resume->add_option("--join-timeout", resume_options.join_timeout_s,
-                     "Seconds the orchestrator waits for the three participants")
+  resume
+      ->add_option("--join-timeout", resume_options.join_timeout_s,
+                   "Seconds the orchestrator waits for the three participants")
       ->check(NumberAbove(0));
-  resume->add_option("--restarts", resume_options.restarts,
-                     "As for run: participant restarts allowed from here on")
+  resume
+      ->add_option("--restarts", resume_options.restarts,
+                   "As for run: participant restarts allowed from here on")
       ->check(WholeNumberIn(0, 1000));
-  resume->add_option("--rejoin-timeout", resume_options.rejoin_timeout_s,
-                     "As for run: seconds to wait for a lost participant's replacement")
+  resume
+      ->add_option("--rejoin-timeout", resume_options.rejoin_timeout_s,
+                   "As for run: seconds to wait for a lost participant's replacement")
       ->check(NumberAbove(0));
-  resume->add_option("--checkpoint-interval", resume_options.checkpoint_interval_s,
-                     "As for run: seconds between writes of the checkpoint file")
+  resume
+      ->add_option("--checkpoint-interval", resume_options.checkpoint_interval_s,
+                   "As for run: seconds between writes of the checkpoint file")
       ->check(NumberAbove(0, true));
-  resume->add_option("--pace", resume_options.pace,
-                     "At most this many simulated seconds per wall second")
+  resume
+      ->add_option("--pace", resume_options.pace,
+                   "At most this many simulated seconds per wall second")
       ->check(CLI::PositiveNumber);
   resume->add_flag("--no-plots", resume_options.no_plots, "Skip the PNG plots");
 

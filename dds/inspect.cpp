@@ -172,8 +172,8 @@ Decoded Decode(const AnnounceAckMsg& m) {
           RoleText(m.role()),
           {{Text("run_id", GetRunId(m.run_id())), Integer("step", m.step()),
             Text("role", RoleText(m.role())), Text("host", m.host().to_string()),
-            Integer("pid", m.pid()), Boolean("accepted", m.accepted()),
-            Integer("epoch", m.epoch()), Text("reason", m.reason().to_string())}}};
+            Integer("pid", m.pid()), Boolean("accepted", m.accepted()), Integer("epoch", m.epoch()),
+            Text("reason", m.reason().to_string())}}};
 }
 
 Decoded Decode(const RunConfigMsg& m) {
@@ -267,8 +267,8 @@ Row CrankRow(const std::string& run_id, std::int64_t window, std::int64_t iterat
 Decoded Decode(const LegWaveformMsg& m) {
   Decoded decoded{GetRunId(m.run_id()), -1, RoleText(m.role()), {}};
   for (const LegPoint& p : m.points()) {
-    decoded.rows.push_back(
-        LegRow(decoded.run_id, m.window(), m.iteration(), m.residual(), m.epoch(), decoded.role, p));
+    decoded.rows.push_back(LegRow(decoded.run_id, m.window(), m.iteration(), m.residual(),
+                                  m.epoch(), decoded.role, p));
     decoded.step = p.step();
   }
   return decoded;

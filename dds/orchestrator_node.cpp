@@ -279,10 +279,8 @@ struct DdsOrchestrator::Impl {
     Acknowledge(a, false, reason);
     fmt::print(stderr, "kneecosim-orchestrator: refused {} ({}): {}\n", RoleName(a.role),
                Describe(a.host, a.pid), reason);
-    refused.push_back({{"role", RoleName(a.role)},
-                       {"host", a.host},
-                       {"pid", a.pid},
-                       {"reason", reason}});
+    refused.push_back(
+        {{"role", RoleName(a.role)}, {"host", a.host}, {"pid", a.pid}, {"reason", reason}});
   }
 
   void HandleAnnouncements(std::deque<Announcement> pending, Phase phase) {
@@ -417,7 +415,8 @@ struct DdsOrchestrator::Impl {
   std::array<WriterId, 3> Roster() {
     std::lock_guard lock(mutex);
     std::array<WriterId, 3> roster{};
-    for (const Role role : kAllRoles) roster[static_cast<std::size_t>(role)] = accepted_writers.at(role);
+    for (const Role role : kAllRoles)
+      roster[static_cast<std::size_t>(role)] = accepted_writers.at(role);
     return roster;
   }
 
@@ -485,8 +484,7 @@ struct DdsOrchestrator::Impl {
         fmt::print(stderr,
                    "kneecosim-orchestrator: {}; waiting up to {} s for a new {} (restart {} of "
                    "{})\n",
-                   loss, options.rejoin_timeout_s, RoleName(role), restarts_used,
-                   options.restarts);
+                   loss, options.rejoin_timeout_s, RoleName(role), restarts_used, options.restarts);
         replaced.push_back({role, joined.at(role), loss, accepted_writers.at(role)});
         joined.erase(role);
       }
@@ -593,7 +591,7 @@ struct DdsOrchestrator::Impl {
     // right leg on the tau link) may work a window behind the others.
     const std::int64_t lead = std::max(grant_lead, 3 * scenario.WindowSteps());
     const auto loop_start = Clock::now();
-    auto start = loop_start;  // pacing restarts at a rollback
+    auto start = loop_start;          // pacing restarts at a rollback
     std::int64_t paced_from = first;  // pacing counts from the step stepping (re)started at
     const auto paced = [&](std::int64_t wanted) {
       if (options.pace <= 0.0) return wanted;
@@ -736,7 +734,7 @@ struct DdsOrchestrator::Impl {
   nlohmann::ordered_json refused = nlohmann::ordered_json::array();  // main thread only
   /// When each process announcing a role already taken was first heard (main thread only).
   std::map<std::tuple<Role, std::string, std::int64_t>, Clock::time_point> first_heard;
-  RollbackMsg rollback_message;              // main thread only (reused: up to 180 kB)
+  RollbackMsg rollback_message;  // main thread only (reused: up to 180 kB)
 
   // Shared with the listener threads, guarded by `mutex`.
   mutable std::mutex mutex;

@@ -10,10 +10,9 @@
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "dds/dds_options.h"
 #include "runtime/lockstep.h"
@@ -53,9 +52,10 @@ class DdsOrchestrator {
   DdsOrchestrator& operator=(const DdsOrchestrator&) = delete;
 
   /// Waits up to options.join_timeout_s for exactly one participant of each role, ready and
-  /// matched (with `resume`, they are told to start from the rollback Step publishes). Throws ProtocolError naming the missing roles, a duplicate role (both processes),
-  /// or a participant of another protocol version or build, after publishing an abort with that
-  /// reason (and refusing every announce still unanswered).
+  /// matched (with `resume`, they are told to start from the rollback Step publishes). Throws
+  /// ProtocolError naming the missing roles, a duplicate role (both processes), or a participant of
+  /// another protocol version or build, after publishing an abort with that reason (and refusing
+  /// every announce still unanswered).
   std::vector<JoinedParticipant> Join(bool resume = false);
 
   /// Steps the run (after Join): every row, in step order, to io.sink, from io.resume if set

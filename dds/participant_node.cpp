@@ -508,8 +508,9 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
       // A replacement does nothing before its rollback: what it hears of earlier epochs (the
       // durable grant among them) is not its run any more.
       const bool rolled_back = epoch >= start_epoch;
-      const bool news = std::any_of(inbox.begin(), inbox.end(),
-                                    [&](const Unverified& sample) { return sample.epoch == epoch; });
+      const bool news = std::any_of(inbox.begin(), inbox.end(), [&](const Unverified& sample) {
+        return sample.epoch == epoch;
+      });
       if (rolled_back && (news || GrantLocked() != seen_grant)) {
         for (Unverified& sample : inbox) {
           if (sample.epoch == epoch) arrived.push_back(std::move(sample));
@@ -527,11 +528,11 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
         deadline = Clock::now() + Seconds(options.step_timeout_s);
       }
       const bool woken = changed.wait_until(lock, deadline, [&] {
-        const bool usable =
-            epoch >= start_epoch &&
-            (GrantLocked() != seen_grant ||
-             std::any_of(inbox.begin(), inbox.end(),
-                         [&](const Unverified& sample) { return sample.epoch == epoch; }));
+        const bool usable = epoch >= start_epoch &&
+                            (GrantLocked() != seen_grant ||
+                             std::any_of(inbox.begin(), inbox.end(), [&](const Unverified& sample) {
+                               return sample.epoch == epoch;
+                             }));
         return usable || grant_samples != seen_grant_samples ||
                (pending_rollback && pending_rollback->epoch > epoch) || stop_reason ||
                abort_reason || OrchestratorLost();

@@ -90,8 +90,8 @@ SchemeStats StatsFromJson(const Json& j) {
 /// Writes all of `text` to `fd`, or only its first `limit` bytes followed by SIGKILL (test).
 void WriteAll(int fd, const std::string& text, long limit, const fs::path& path) {
   std::size_t done = 0;
-  const std::size_t end = limit >= 0 ? std::min(text.size(), static_cast<std::size_t>(limit))
-                                     : text.size();
+  const std::size_t end =
+      limit >= 0 ? std::min(text.size(), static_cast<std::size_t>(limit)) : text.size();
   while (done < end) {
     const ssize_t n = ::write(fd, text.data() + done, end - done);
     if (n < 0) {

@@ -29,7 +29,7 @@ struct CheckpointFile {
   std::vector<std::string> overrides;
   std::string scenario_hash;
   std::string mode = "cosim";
-  std::string transport = "inproc";  ///< inproc | dds
+  std::string transport = "inproc";                               ///< inproc | dds
   nlohmann::ordered_json dds = nlohmann::ordered_json::object();  ///< domain, transport, ...
   RecorderCheckpoint checkpoint;
   std::uint64_t trajectory_bytes = 0;  ///< trajectory.csv.partial's size up to row point.step

@@ -196,9 +196,8 @@ pid_t ChildProcesses::Spawn(const std::string& name, const std::vector<std::stri
 }
 
 bool ChildProcesses::PrimaryRunning() const {
-  return primary_ && std::any_of(children_.begin(), children_.end(), [&](const Child& c) {
-           return c.pid == *primary_ && !c.status;
-         });
+  return primary_ && std::any_of(children_.begin(), children_.end(),
+                                 [&](const Child& c) { return c.pid == *primary_ && !c.status; });
 }
 
 void ChildProcesses::Reap() {
@@ -332,8 +331,8 @@ int LaunchDdsRun(const DdsLaunch& launch) {
   if (launch.no_plots) orchestrator.push_back("--no-plots");
   orchestrator.insert(orchestrator.end(),
                       {"--restarts", std::to_string(launch.options.restarts), "--rejoin-timeout",
-                       fmt::format("{}", launch.options.rejoin_timeout_s),
-                       "--checkpoint-interval", fmt::format("{}", launch.checkpoint_interval_s)});
+                       fmt::format("{}", launch.options.rejoin_timeout_s), "--checkpoint-interval",
+                       fmt::format("{}", launch.checkpoint_interval_s)});
   if (launch.options.pace > 0.0) {
     orchestrator.push_back("--pace");
     orchestrator.push_back(fmt::format("{}", launch.options.pace));

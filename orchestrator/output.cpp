@@ -129,9 +129,10 @@ TrajectoryWriter::TrajectoryWriter(const fs::path& folder, std::int64_t rows, st
   const std::uintmax_t size = fs::file_size(partial, error);
   if (error) throw Error(fmt::format("cannot resume: {}: {}", partial.string(), error.message()));
   if (size < bytes) {
-    throw Error(fmt::format("cannot resume: {} has {} bytes, the checkpoint says its first {} rows "
-                            "take {}",
-                            partial.string(), size, rows, bytes));
+    throw Error(
+        fmt::format("cannot resume: {} has {} bytes, the checkpoint says its first {} rows "
+                    "take {}",
+                    partial.string(), size, rows, bytes));
   }
   fs::resize_file(partial, bytes);
   out_.open(partial, std::ios::binary | std::ios::app);
@@ -153,7 +154,8 @@ void TrajectoryWriter::Flush() {
   flushed_ += buffer_.size();
   buffer_.clear();
   out_.flush();
-  if (!out_) throw Error(fmt::format("writing {} failed", (folder_ / "trajectory.csv.partial").string()));
+  if (!out_)
+    throw Error(fmt::format("writing {} failed", (folder_ / "trajectory.csv.partial").string()));
 }
 
 fs::path TrajectoryWriter::Abandon() {

@@ -32,8 +32,8 @@ void CheckResumable(const CheckpointFile& checkpoint, const Scenario& scenario,
         file, checkpoint.scenario_hash, checkpoint.scenario_file, hash));
   }
   if (checkpoint.mode != "cosim") {
-    throw ConfigError(fmt::format("{}: mode = {}: only co-simulation runs resume", file,
-                                  checkpoint.mode));
+    throw ConfigError(
+        fmt::format("{}: mode = {}: only co-simulation runs resume", file, checkpoint.mode));
   }
 }
 
@@ -43,17 +43,19 @@ int ResumeRun(const ResumeOptions& options) {
     throw ConfigError(fmt::format("{}: no such run folder", folder.string()));
   }
   if (fs::exists(folder / "trajectory.csv")) {
-    throw ConfigError(fmt::format("{}: the run is complete (trajectory.csv is there); nothing to "
-                                  "resume",
-                                  folder.string()));
+    throw ConfigError(
+        fmt::format("{}: the run is complete (trajectory.csv is there); nothing to "
+                    "resume",
+                    folder.string()));
   }
   if (fs::exists(folder / "run.json")) {
     std::ifstream in(folder / "run.json");
     const auto json = nlohmann::json::parse(in, nullptr, false);
     if (!json.is_discarded() && json.value("status", "") == "completed") {
-      throw ConfigError(fmt::format("{}: status = completed: the run is complete; nothing to "
-                                    "resume",
-                                    (folder / "run.json").string()));
+      throw ConfigError(
+          fmt::format("{}: status = completed: the run is complete; nothing to "
+                      "resume",
+                      (folder / "run.json").string()));
     }
   }
   const std::optional<CheckpointFile> checkpoint = ReadCheckpoint(folder);
@@ -101,8 +103,7 @@ int ResumeRun(const ResumeOptions& options) {
   description.build_id = BuildId();
   description.checkpoint_interval_s = options.checkpoint_interval_s;
   description.resume = &*checkpoint;
-  return RecordRun(description, folder, InProcessStepper(scenario, options.pace)).completed ? 0
-                                                                                            : 1;
+  return RecordRun(description, folder, InProcessStepper(scenario, options.pace)).completed ? 0 : 1;
 }
 
 }  // namespace kneecosim

@@ -30,7 +30,7 @@ using ProgressCallback = std::function<void(const Progress& progress)>;
 struct SteppingStats {
   std::int64_t steps = 0;
   double loop_wall_time_s = 0.0;
-  SchemeStats scheme;  ///< empty for monolithic runs
+  SchemeStats scheme;           ///< empty for monolithic runs
   std::int64_t first_step = 0;  ///< a resumed run's loop took steps first_step .. steps only
   double StepsPerSecond() const {
     return loop_wall_time_s > 0 ? double(steps - first_step) / loop_wall_time_s : 0.0;
@@ -48,8 +48,8 @@ double PacedWallTime(const Scenario& scenario, double pace, std::int64_t steps);
 
 /// What a stepping loop hands out and may start from, whatever the transport.
 struct StepIo {
-  RowSink sink;                ///< every trajectory row, in step order
-  ProgressCallback progress;   ///< now and then
+  RowSink sink;                   ///< every trajectory row, in step order
+  ProgressCallback progress;      ///< now and then
   CheckpointCallback checkpoint;  ///< at every restart point, after its row went to the sink
   /// Go on from here (rows 0 .. resume->point.step are written already); null: from t = 0.
   const RecorderCheckpoint* resume = nullptr;

@@ -1,8 +1,8 @@
 #include "runtime/participant_runner.h"
 
-#include "runtime/window_driver.h"
-
 #include <algorithm>
+
+#include "runtime/window_driver.h"
 
 namespace kneecosim {
 

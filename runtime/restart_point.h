@@ -17,8 +17,8 @@
 namespace kneecosim {
 
 struct RestartPoint {
-  std::int64_t window = 0;  ///< the window the run goes on with
-  std::int64_t step = 0;    ///< its first step: rows 0 .. step are recorded
+  std::int64_t window = 0;      ///< the window the run goes on with
+  std::int64_t step = 0;        ///< its first step: rows 0 .. step are recorded
   std::vector<Sample> samples;  ///< every role's converged samples the rest of the run reads
 };
 

@@ -312,13 +312,13 @@ RestartPoint WaveformStore::Collect(std::int64_t window) const {
   point.samples.reserve(3 * static_cast<std::size_t>(scenario_.DelaySteps() + 3));
   for (const Role role : kAllRoles) {
     if (Converged(role, span.first_step) == nullptr) {
-      throw ProtocolError(fmt::format("no restart point at {}: the {}'s converged sample of step {} "
-                                      "is not held",
-                                      DescribeWindow(scenario_, span), RoleName(role),
-                                      span.first_step));
+      throw ProtocolError(
+          fmt::format("no restart point at {}: the {}'s converged sample of step {} "
+                      "is not held",
+                      DescribeWindow(scenario_, span), RoleName(role), span.first_step));
     }
-    for (std::int64_t step = span.first_step - scenario_.DelaySteps() - 2;
-         step <= span.first_step; ++step) {
+    for (std::int64_t step = span.first_step - scenario_.DelaySteps() - 2; step <= span.first_step;
+         ++step) {
       if (const Sample* sample = Converged(role, step)) point.samples.push_back(*sample);
     }
   }

@@ -188,8 +188,9 @@ std::optional<RecorderCheckpoint> WindowRecorder::latest_checkpoint() const {
 void WindowRecorder::FinalCheckpoint() const {
   if (!on_checkpoint_ || latest_window_ < 0) return;
   try {
-    on_checkpoint_(WindowAt(scenario_, latest_window_).first_step,
-                   [this] { return *latest_checkpoint(); }, true);
+    on_checkpoint_(
+        WindowAt(scenario_, latest_window_).first_step, [this] { return *latest_checkpoint(); },
+        true);
   } catch (const std::exception&) {
     // The run is failing anyway; its own error is the one to report.
   }
@@ -261,7 +262,8 @@ void WindowRecorder::Emit() {
       latest_window_ = row / window_steps;
       latest_stats_ = stats_;
       if (on_checkpoint_) {
-        on_checkpoint_(row, [this] { return *latest_checkpoint(); }, false);
+        on_checkpoint_(
+            row, [this] { return *latest_checkpoint(); }, false);
       }
     }
   }

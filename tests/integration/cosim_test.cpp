@@ -297,7 +297,8 @@ void ExpectRestartsGiveTheSameBytes(const Scenario& s) {
   std::vector<RecorderCheckpoint> checkpoints;
   const SteppingStats uninterrupted = RunInProcessCosim(
       s, MakeParticipants(s),
-      StepIo{[&](std::int64_t, const TrajectoryRow& r) { full.push_back(r); }, {},
+      StepIo{[&](std::int64_t, const TrajectoryRow& r) { full.push_back(r); },
+             {},
              [&](std::int64_t step, const std::function<RecorderCheckpoint()>& take, bool final) {
                EXPECT_FALSE(final);
                checkpoints.push_back(take());
@@ -323,7 +324,9 @@ void ExpectRestartsGiveTheSameBytes(const Scenario& s) {
                  EXPECT_EQ(step, from + 1 + static_cast<std::int64_t>(rest.size()));
                  rest.push_back(r);
                },
-               {}, {}, &back.checkpoint});
+               {},
+               {},
+               &back.checkpoint});
     ASSERT_EQ(static_cast<std::int64_t>(rest.size()), s.StepCount() - from) << "from " << from;
     std::vector<TrajectoryRow> joined(full.begin(), full.begin() + from + 1);
     joined.insert(joined.end(), rest.begin(), rest.end());
@@ -338,20 +341,20 @@ void ExpectRestartsGiveTheSameBytes(const Scenario& s) {
 }
 
 TEST(Restart, WaveformPedalingGoesOnFromAnyWindowStartToTheSameBytes) {
-  ExpectRestartsGiveTheSameBytes(
-      LoadScenario(ScenarioPath("pedaling.toml"), {"cosim.t_end=2"}));
+  ExpectRestartsGiveTheSameBytes(LoadScenario(ScenarioPath("pedaling.toml"), {"cosim.t_end=2"}));
 }
 
 TEST(Restart, WindowLongerThanTheDelayAndCheckpointsEveryOtherWindow) {
   // W = 150 > tau / h: the restart point must hold the left leg's samples the tau link reads.
-  ExpectRestartsGiveTheSameBytes(LoadScenario(
-      ScenarioPath("pedaling.toml"),
-      {"cosim.t_end=3", "cosim.window=150", "cosim.checkpoint_every=300"}));
+  ExpectRestartsGiveTheSameBytes(
+      LoadScenario(ScenarioPath("pedaling.toml"),
+                   {"cosim.t_end=3", "cosim.window=150", "cosim.checkpoint_every=300"}));
 }
 
 TEST(Restart, JacobiWithExtrapolationCheckpointsEveryTauOverH) {
-  const Scenario s = LoadScenario(ScenarioPath("pedaling.toml"),
-                                  {"cosim.t_end=1", "cosim.scheme=jacobi", "cosim.extrapolation=1"});
+  const Scenario s =
+      LoadScenario(ScenarioPath("pedaling.toml"),
+                   {"cosim.t_end=1", "cosim.scheme=jacobi", "cosim.extrapolation=1"});
   EXPECT_EQ(s.CheckpointSteps(), s.DelaySteps());
   ExpectRestartsGiveTheSameBytes(s);
 }

@@ -291,9 +291,9 @@ TEST_F(SecurityInitTest, PermissionsGrantEachIdentityExactlyItsTopics) {
   }
 
   // The table read independently: what each role writes and reads.
-  const std::vector<std::string> left_leg_publishes{
-      "kneecosim/announce", "kneecosim/ready", "kneecosim/left_leg/state", "kneecosim/done",
-      "kneecosim/abort"};
+  const std::vector<std::string> left_leg_publishes{"kneecosim/announce", "kneecosim/ready",
+                                                    "kneecosim/left_leg/state", "kneecosim/done",
+                                                    "kneecosim/abort"};
   EXPECT_EQ(TopicsOf(GrantOf(permissions, "left_leg"), "publish"), left_leg_publishes);
   const std::vector<std::string> left_leg_subscribes{
       "kneecosim/announce_ack",    "kneecosim/config",      "kneecosim/grant",
@@ -301,17 +301,16 @@ TEST_F(SecurityInitTest, PermissionsGrantEachIdentityExactlyItsTopics) {
       "kneecosim/rollback"};
   EXPECT_EQ(TopicsOf(GrantOf(permissions, "left_leg"), "subscribe"), left_leg_subscribes);
   const std::vector<std::string> right_leg_subscribes{
-      "kneecosim/announce_ack",   "kneecosim/config",      "kneecosim/grant",
-      "kneecosim/left_leg/state", "kneecosim/crank/state", "kneecosim/abort",
-      "kneecosim/rollback"};
+      "kneecosim/announce_ack", "kneecosim/config", "kneecosim/grant",   "kneecosim/left_leg/state",
+      "kneecosim/crank/state",  "kneecosim/abort",  "kneecosim/rollback"};
   EXPECT_EQ(TopicsOf(GrantOf(permissions, "right_leg"), "subscribe"), right_leg_subscribes);
   const std::vector<std::string> crank_publishes{"kneecosim/announce", "kneecosim/ready",
                                                  "kneecosim/crank/state", "kneecosim/done",
                                                  "kneecosim/abort"};
   EXPECT_EQ(TopicsOf(GrantOf(permissions, "crank"), "publish"), crank_publishes);
-  const std::vector<std::string> orchestrator_publishes{
-      "kneecosim/announce_ack", "kneecosim/config", "kneecosim/grant", "kneecosim/abort",
-      "kneecosim/rollback"};
+  const std::vector<std::string> orchestrator_publishes{"kneecosim/announce_ack",
+                                                        "kneecosim/config", "kneecosim/grant",
+                                                        "kneecosim/abort", "kneecosim/rollback"};
   EXPECT_EQ(TopicsOf(GrantOf(permissions, "orchestrator"), "publish"), orchestrator_publishes);
   EXPECT_EQ(TopicsOf(GrantOf(permissions, "observer"), "publish"), std::vector<std::string>{});
   EXPECT_EQ(TopicsOf(GrantOf(permissions, "observer"), "subscribe"),

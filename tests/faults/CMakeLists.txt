@@ -78,6 +78,8 @@ kneecosim_restart_test(resume_refusals 153 40 resume_refusals)
 kneecosim_restart_test(hand_replacement 154 40 hand_replacement crank)
 kneecosim_restart_test(replacement_other_build 155 45 other_build right-leg)
 kneecosim_restart_test(rejoin_timeout 156 40 rejoin_timeout left-leg)
+# Issue 10 item 4: a duplicate that comes during the run is refused and named.
+kneecosim_restart_test(late_duplicate 159 40 late_duplicate)
 # /dev/shm after two runs with a restart each, --dds-transport default (private /dev/shm: needs
 # `unshare -m`; skipped without it).
 kneecosim_restart_test(shm_after_restarts 157 90 shm)

@@ -22,6 +22,8 @@
 #   other_build ROLE       as above, but first a replacement of another build id (refused)
 #   rejoin_timeout ROLE    standalone, --rejoin-timeout 3, no replacement: exit 1 within
 #                          3 to 5.5 s of the kill naming ROLE and --rejoin-timeout
+#   late_duplicate         a second left leg during the run: refused and named (stderr, run.json),
+#                          the run goes on to the same bytes
 #   shm                    two runs with a restart each (--dds-transport default) in a private
 #                          /dev/shm: no segment or data-sharing file left, port files bounded
 # Prints "measured: ..." lines (seconds). Every child is reaped, every wait is bounded (the
@@ -636,6 +638,40 @@ assert "--rejoin-timeout" in reason and args[0] in reason, reason' "$role_name"
     assert_nothing_left
     echo "measured: rejoin timeout: kill->orchestrator exit $exited s, ->survivors exited $survivors_gone s"
     echo "ok: $(grep -o "lost $role_name.*--rejoin-timeout.*" "$log" | tail -1 | head -c 300)"
+    ;;
+
+  late_duplicate)
+    # A second left leg for the run while its first is alive and stepping: refused once its
+    # grace period (2.5 s: it could be a replacement) is over, named on the orchestrator's
+    # output and in run.json; the run goes on with the first, to the same bytes.
+    # 30 s simulated at pace 4: 7.5 s, time enough for the second one's join and grace period.
+    scenario=$work/pedaling-30s.toml
+    sed 's/^t_end = 10.0$/t_end = 30.0/' "$scenarios/pedaling.toml" >"$scenario"
+    grep -q '^t_end = 30.0$' "$scenario" || fail "could not make the 30 s scenario"
+    reference
+    start_run --run-id "late-dup-$$"
+    wait_for_rows "$out/trajectory.csv.partial" 500 30
+    "$bin/kneecosim-left-leg" --domain "$domain" --run-id "late-dup-$$" --join-timeout 15 \
+      >"$work/second.log" 2>&1 &
+    second=$!
+    pids+=("$second")
+    wait_for "$second" 20
+    status=$?
+    [[ $status -eq 1 ]] || fail "the second left leg exited with $status, not 1"
+    grep -q "refused it: two left_leg participants for run late-dup-$$: .*the run goes on with the first" \
+      "$work/second.log" || fail "the second left leg was not told why: $(cat "$work/second.log")"
+    grep -q "refused left_leg (.* pid $second)" "$log" ||
+      fail "the orchestrator did not name the refused left leg (pid $second)"
+    wait_for "$launcher" 30
+    status=$?
+    [[ $status -eq 0 ]] || fail "kneecosim run exited with $status"
+    assert_same_bytes "$out"
+    jcheck "$out/run.json" 'refused = d.get("refused_participants", [])
+assert [r["pid"] for r in refused] == [int(args[0])], refused
+assert refused[0]["role"] == "left_leg" and "two left_leg participants" in refused[0]["reason"], refused
+assert not d.get("restarts"), d.get("restarts")' "$second"
+    assert_nothing_left
+    echo "ok: the late second left leg (pid $second) was refused and named; the run went on to the same bytes"
     ;;
 
   shm)

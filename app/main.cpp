@@ -143,6 +143,26 @@ int Run(const RunOptions& options) {
   return RecordRun(description, folder, make_stepper(scenario, 0)).completed ? 0 : 1;
 }
 
+/// --restarts, --rejoin-timeout and --checkpoint-interval, the same on `run` and `resume`.
+void AddRestartOptions(CLI::App& command, int& restarts, double& rejoin_timeout_s,
+                       double& checkpoint_interval_s) {
+  command
+      .add_option("--restarts", restarts,
+                  "DDS: participant processes that die (kill -9, a crash) are started again, this "
+                  "many times per run, and every participant rolls back to the last checkpoint "
+                  "(docs/faults.md); 0: a lost participant aborts the run")
+      ->check(WholeNumberIn(0, 1000));
+  command
+      .add_option("--rejoin-timeout", rejoin_timeout_s,
+                  "DDS: seconds the orchestrator waits for a lost participant's replacement")
+      ->check(NumberAbove(0));
+  command
+      .add_option("--checkpoint-interval", checkpoint_interval_s,
+                  "Seconds between writes of the run folder's checkpoint file, which `kneecosim "
+                  "resume` goes on from (0: at every restart point, cosim.checkpoint_every)")
+      ->check(NumberAbove(0, true));
+}
+
 /// Steps to turn `a` into `b` (insert, delete, replace one character): for "did you mean".
 std::size_t EditDistance(const std::string& a, const std::string& b) {
   std::vector<std::size_t> row(b.size() + 1);
@@ -261,18 +281,8 @@ int main(int argc, char** argv) {
                   "HOST:PORT of a Fast DDS Discovery Server (server id 0) instead of multicast "
                   "discovery; `auto`: start one in this process on 127.0.0.1:" +
                       std::to_string(kAutoDiscoveryServerBasePort) + "+domain");
-  run->add_option("--restarts", run_options.restarts,
-                  "DDS: participant processes that die (kill -9, a crash) are started again, this "
-                  "many times per run, and every participant rolls back to the last checkpoint "
-                  "(docs/faults.md); 0: a lost participant aborts the run")
-      ->check(WholeNumberIn(0, 1000));
-  run->add_option("--rejoin-timeout", run_options.rejoin_timeout_s,
-                  "DDS: seconds the orchestrator waits for a lost participant's replacement")
-      ->check(NumberAbove(0));
-  run->add_option("--checkpoint-interval", run_options.checkpoint_interval_s,
-                  "Seconds between writes of the run folder's checkpoint file, which `kneecosim "
-                  "resume` goes on from (0: at every restart point, cosim.checkpoint_every)")
-      ->check(NumberAbove(0, true));
+  AddRestartOptions(*run, run_options.restarts, run_options.rejoin_timeout_s,
+                    run_options.checkpoint_interval_s);
 
   ResumeOptions resume_options;
   CLI::App* resume = app.add_subcommand(
@@ -287,18 +297,8 @@ int main(int argc, char** argv) {
       ->add_option("--join-timeout", resume_options.join_timeout_s,
                    "Seconds the orchestrator waits for the three participants")
       ->check(NumberAbove(0));
-  resume
-      ->add_option("--restarts", resume_options.restarts,
-                   "As for run: participant restarts allowed from here on")
-      ->check(WholeNumberIn(0, 1000));
-  resume
-      ->add_option("--rejoin-timeout", resume_options.rejoin_timeout_s,
-                   "As for run: seconds to wait for a lost participant's replacement")
-      ->check(NumberAbove(0));
-  resume
-      ->add_option("--checkpoint-interval", resume_options.checkpoint_interval_s,
-                   "As for run: seconds between writes of the checkpoint file")
-      ->check(NumberAbove(0, true));
+  AddRestartOptions(*resume, resume_options.restarts, resume_options.rejoin_timeout_s,
+                    resume_options.checkpoint_interval_s);
   resume
       ->add_option("--pace", resume_options.pace,
                    "At most this many simulated seconds per wall second")

@@ -43,9 +43,9 @@ std::string CheckpointToJson(const CheckpointFile& file);
 /// Throws ConfigError naming `source` and what is wrong.
 CheckpointFile CheckpointFromJson(const std::string& text, const std::string& source);
 
-/// Writes folder/checkpoint atomically; `kill_after_bytes` >= 0 (a test hook,
-/// KNEECOSIM_TEST_KILL_IN_CHECKPOINT) kills this process with SIGKILL after writing that many
-/// bytes of the temporary file.
+/// Writes folder/checkpoint atomically (checkpoint.partial, fsync, rename). Test hook:
+/// KNEECOSIM_TEST_KILL_IN_CHECKPOINT=N makes this process SIGKILL itself after writing half of
+/// the N-th file it writes.
 void WriteCheckpoint(const std::filesystem::path& folder, const CheckpointFile& file);
 /// folder/checkpoint, or nullopt if there is none. Throws ConfigError if it cannot be read.
 std::optional<CheckpointFile> ReadCheckpoint(const std::filesystem::path& folder);

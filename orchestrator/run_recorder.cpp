@@ -244,11 +244,9 @@ RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
     bytes_at.erase(bytes_at.begin(), bytes_at.upper_bound(step));
     policy.Written(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   };
-  RecorderCheckpoint resume_point;
-  if (description.resume != nullptr) resume_point = description.resume->checkpoint;
   const StepIo io{sink, progress,
                   description.mode == "cosim" ? on_checkpoint : CheckpointCallback{},
-                  description.resume != nullptr ? &resume_point : nullptr};
+                  description.resume != nullptr ? &description.resume->checkpoint : nullptr};
   try {
     result.stats = stepper(io, participants, extra);
     progress_line.Finish();

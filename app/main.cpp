@@ -115,12 +115,13 @@ int Run(const RunOptions& options) {
   description.scenario_file = options.scenario_file;
   description.overrides = options.overrides;
   description.mode = options.mode;
-  description.transport = options.mode == "monolithic" ? "none" : options.transport;
+  description.transport = options.mode == "cosim" ? options.transport : "none";
   description.make_plots = !options.no_plots;
   description.build_id = BuildId();
   description.checkpoint_interval_s = options.checkpoint_interval_s;
   const auto make_stepper = [&](const Scenario& point, std::size_t point_index) {
     if (options.mode == "monolithic") return MonolithicStepper(point);
+    if (options.mode == "reference") return ReferenceStepper(point);
     if (dds) return LocalDdsStepper(point, dds_options, kDefaultGrantLead, point_index);
     return InProcessStepper(point, options.pace);
   };
@@ -255,9 +256,11 @@ int main(int argc, char** argv) {
                   "DDS (default); inproc: all participants in this process")
       ->check(CLI::IsMember({"dds", "inproc"}));
   run->add_option("--mode", run_options.mode,
-                  "cosim: participants coupled every macro step; monolithic: one CVODE solve of "
-                  "the whole system (the reference)")
-      ->check(CLI::IsMember({"cosim", "monolithic"}));
+                  "cosim: the three participants co-simulated; monolithic: one CVODE solve of "
+                  "the whole system at cosim.rtol/atol; reference: the whole system with an "
+                  "8th-order Runge-Kutta at rtol 1e-13, atol 1e-15 (slow: what errors are "
+                  "measured against)")
+      ->check(CLI::IsMember({"cosim", "monolithic", "reference"}));
   run->add_option("--domain", run_options.domain, "DDS domain id")->check(WholeNumberIn(0, 232));
   run->add_option("--dds-transport", run_options.dds_transport, kDdsTransportHelp)
       ->check(CLI::IsMember(DdsTransportChoices()));

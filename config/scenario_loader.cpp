@@ -10,10 +10,12 @@
 #include <fstream>
 #include <functional>
 #include <map>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
 #include <variant>
+#include <vector>
 
 #include "model/errors.h"
 
@@ -528,10 +530,20 @@ Scenario ScenarioFromJson(const std::string& text, const std::string& source) {
 std::string ScenarioHash(const Scenario& scenario) { return Sha256(ScenarioToJson(scenario)); }
 
 std::string Sha256OfFile(const std::filesystem::path& file) {
+  // Streamed: an hour's trajectory.csv is over 600 MB, and the memory of a run must not grow
+  // with its length.
   std::ifstream in(file, std::ios::binary);
-  std::ostringstream bytes;
-  bytes << in.rdbuf();
-  return Sha256(bytes.str());
+  const std::unique_ptr<EVP_MD_CTX, decltype(&EVP_MD_CTX_free)> context(EVP_MD_CTX_new(),
+                                                                        &EVP_MD_CTX_free);
+  EVP_DigestInit_ex(context.get(), EVP_sha256(), nullptr);
+  std::vector<char> chunk(1 << 16);
+  while (in.read(chunk.data(), static_cast<std::streamsize>(chunk.size())) || in.gcount() > 0) {
+    EVP_DigestUpdate(context.get(), chunk.data(), static_cast<std::size_t>(in.gcount()));
+  }
+  unsigned char digest[EVP_MAX_MD_SIZE];
+  unsigned length = 0;
+  EVP_DigestFinal_ex(context.get(), digest, &length);
+  return HexOf(digest, length);
 }
 
 bool ScenarioFileSetsNoKey(const std::filesystem::path& file) {

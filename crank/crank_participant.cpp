@@ -25,13 +25,13 @@ CrankParticipant::CrankParticipant(const Scenario& scenario)
     : scenario_(scenario),
       plan_(scenario_),
       knees_(scenario_, plan_),
-      integrator_(
-          "crank", 2,
+      solver_(
+          Role::kCrank, 2,
           [this](double t, std::span<const double> y, std::span<double> ydot) {
             ydot[0] = y[1];
             ydot[1] = Acceleration(y[0], y[1], [&](std::size_t i) { return knees_.Knee(i, t); });
           },
-          scenario.cosim.tolerances) {}
+          scenario_) {}
 
 CrankState CrankParticipant::MakeSample(std::int64_t step, double theta, double omega,
                                         double alpha) const {
@@ -68,13 +68,13 @@ std::vector<Sample> CrankParticipant::Integrate(const WindowInputs& inputs) {
   const std::array<double, 2> y0 = {start.theta_rad, start.omega_rad_s};
   std::vector<Sample> points;
   points.reserve(static_cast<std::size_t>(span.last_step - span.first_step));
-  IntegrateWindow(integrator_, scenario_, role(), span, y0,
-                  [&](std::int64_t step, std::span<const double> y) {
-                    const double t = scenario_.TimeAt(step);
-                    const double alpha =
-                        Acceleration(y[0], y[1], [&](std::size_t i) { return knees_.Knee(i, t); });
-                    points.emplace_back(MakeSample(step, y[0], y[1], alpha));
-                  });
+  solver_.Integrate(
+      span, inputs.iteration(), y0, [&](std::int64_t step, std::span<const double> y) {
+        const double t = scenario_.TimeAt(step);
+        const double alpha =
+            Acceleration(y[0], y[1], [&](std::size_t i) { return knees_.Knee(i, t); });
+        points.emplace_back(MakeSample(step, y[0], y[1], alpha));
+      });
   return points;
 }
 

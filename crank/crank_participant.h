@@ -5,8 +5,8 @@
 /// Publishes theta, theta', theta'' and each knee's reference q_ref_i, q_ref_i' at every macro
 /// point.
 
-#include "model/cvode_integrator.h"
 #include "runtime/participant.h"
+#include "runtime/window_solver.h"
 
 namespace kneecosim {
 
@@ -27,7 +27,7 @@ class CrankParticipant final : public Participant {
   Scenario scenario_;
   CouplingPlan plan_;
   KneeCoupling knees_;  ///< the knee inputs of the iteration being integrated, read by the RHS
-  model::CvodeIntegrator integrator_;
+  WindowSolver solver_;
 };
 
 }  // namespace kneecosim

@@ -10,13 +10,13 @@ LeftLegParticipant::LeftLegParticipant(const Scenario& scenario)
     : scenario_(scenario),
       plan_(scenario_),
       pedal_(scenario_, plan_, model::Side::kLeft),
-      integrator_(
-          "left_leg", 2,
+      solver_(
+          Role::kLeftLeg, 2,
           [this](double t, std::span<const double> y, std::span<double> ydot) {
             ydot[0] = y[1];
             ydot[1] = Acceleration(t, y[0], y[1]);
           },
-          scenario.cosim.tolerances) {}
+          scenario_) {}
 
 double LeftLegParticipant::Acceleration(double t, double q, double qdot) const {
   const double drive =
@@ -66,11 +66,11 @@ std::vector<Sample> LeftLegParticipant::Integrate(const WindowInputs& inputs) {
   const std::array<double, 2> y0 = {start.q_rad, start.qdot_rad_s};
   std::vector<Sample> points;
   points.reserve(static_cast<std::size_t>(span.last_step - span.first_step));
-  IntegrateWindow(integrator_, scenario_, role(), span, y0,
-                  [&](std::int64_t step, std::span<const double> y) {
-                    const double qddot = Acceleration(scenario_.TimeAt(step), y[0], y[1]);
-                    points.emplace_back(MakeSample(step, y[0], y[1], qddot));
-                  });
+  solver_.Integrate(span, inputs.iteration(), y0,
+                    [&](std::int64_t step, std::span<const double> y) {
+                      const double qddot = Acceleration(scenario_.TimeAt(step), y[0], y[1]);
+                      points.emplace_back(MakeSample(step, y[0], y[1], qddot));
+                    });
   return points;
 }
 

@@ -6,8 +6,8 @@
 /// history T(t_j), j = -tau/h .. 0, in its initial waveform, which the right leg's delayed drive
 /// reads.
 
-#include "model/cvode_integrator.h"
 #include "runtime/participant.h"
+#include "runtime/window_solver.h"
 
 namespace kneecosim {
 
@@ -26,7 +26,7 @@ class LeftLegParticipant final : public Participant {
   Scenario scenario_;
   CouplingPlan plan_;
   PedalCoupling pedal_;  ///< the crank input of the iteration being integrated, read by the RHS
-  model::CvodeIntegrator integrator_;
+  WindowSolver solver_;
 };
 
 }  // namespace kneecosim

@@ -73,7 +73,9 @@ void PrintSummary(const Scenario& scenario, const std::map<std::int64_t, Traject
 /// What the model was doing when the solver gave up, and what to try, ahead of the solver's own
 /// words (which stay, at the end). Other failures are returned as they are.
 std::string ExplainFailure(const std::string& error) {
-  if (error.find("CVode") == std::string::npos) return error;
+  if (error.find("CVode") == std::string::npos && error.find("ERKStep") == std::string::npos) {
+    return error;
+  }
   struct Subject {
     const char* role;
     const char* what;
@@ -83,6 +85,7 @@ std::string ExplainFailure(const std::string& error) {
       {"right_leg", "the right knee's equation (J q'' + a q' + b q^3 = c_right T(t - tau, x) + u)"},
       {"crank", "the crank's equation (I theta'' + d_c theta' = pedal torques)"},
       {"monolithic", "the coupled knees and crank"},
+      {"reference", "the coupled knees and crank"},
   };
   std::size_t first = std::string::npos;
   const char* what = "the model's equations";
@@ -338,13 +341,27 @@ Stepper InProcessStepper(const Scenario& scenario, double pace) {
   };
 }
 
+namespace {
+
+/// A stepper of the whole system in this process: RunMonolithic or RunReference.
+template <class Run>
+Stepper WholeSystemStepper(const Scenario& scenario, const char* role, Run run) {
+  return [scenario, role, run](const StepIo& io, nlohmann::ordered_json& participants,
+                               nlohmann::ordered_json&) {
+    participants =
+        nlohmann::ordered_json::array({{{"role", role}, {"host", HostName()}, {"pid", getpid()}}});
+    return run(scenario, io.sink, io.progress);
+  };
+}
+
+}  // namespace
+
 Stepper MonolithicStepper(const Scenario& scenario) {
-  return
-      [scenario](const StepIo& io, nlohmann::ordered_json& participants, nlohmann::ordered_json&) {
-        participants = nlohmann::ordered_json::array(
-            {{{"role", "monolithic"}, {"host", HostName()}, {"pid", getpid()}}});
-        return RunMonolithic(scenario, io.sink, io.progress);
-      };
+  return WholeSystemStepper(scenario, "monolithic", &RunMonolithic);
+}
+
+Stepper ReferenceStepper(const Scenario& scenario) {
+  return WholeSystemStepper(scenario, "reference", &RunReference);
 }
 
 }  // namespace kneecosim

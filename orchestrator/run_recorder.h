@@ -61,5 +61,7 @@ RecordedRun RecordRun(const RunDescription& description, const std::filesystem::
 Stepper InProcessStepper(const Scenario& scenario, double pace = 0.0);
 /// Stepper for --mode monolithic.
 Stepper MonolithicStepper(const Scenario& scenario);
+/// The tight reference (RunReference, runtime/monolithic.h), in this process.
+Stepper ReferenceStepper(const Scenario& scenario);
 
 }  // namespace kneecosim

@@ -11,15 +11,15 @@ RightLegParticipant::RightLegParticipant(const Scenario& scenario)
       plan_(scenario_),
       delay_steps_(scenario.DelaySteps()),
       pedal_(scenario_, plan_, model::Side::kRight),
-      integrator_(
-          "right_leg", 2,
+      solver_(
+          Role::kRightLeg, 2,
           [this](double t, std::span<const double> y, std::span<double> ydot) {
             ydot[0] = y[1];
             ydot[1] = model::KneeAcceleration(scenario_.knee, y[0], y[1],
                                               scenario_.right_drive_gain * DelayedKink(t),
                                               pedal_.CleatTorque(t, y[0], y[1]));
           },
-          scenario.cosim.tolerances) {}
+          scenario_) {}
 
 double RightLegParticipant::DelayedKink(double t) const {
   const std::int64_t j = IntervalOf(scenario_, span_, t);
@@ -74,8 +74,8 @@ std::vector<Sample> RightLegParticipant::Integrate(const WindowInputs& inputs) {
   const std::array<double, 2> y0 = {start.q_rad, start.qdot_rad_s};
   std::vector<Sample> points;
   points.reserve(static_cast<std::size_t>(span_.last_step - span_.first_step));
-  IntegrateWindow(
-      integrator_, scenario_, role(), span_, y0, [&](std::int64_t step, std::span<const double> y) {
+  solver_.Integrate(
+      span_, inputs.iteration(), y0, [&](std::int64_t step, std::span<const double> y) {
         const double t = scenario_.TimeAt(step);
         const auto& delayed = delayed_[static_cast<std::size_t>(step - span_.first_step)];
         const double qddot = model::KneeAcceleration(scenario_.knee, y[0], y[1],

@@ -6,8 +6,8 @@
 /// a window of W <= m steps every sample it reads is in an earlier, converged window: the link is
 /// never iterated and the right leg never waits for the left leg's current window.
 
-#include "model/cvode_integrator.h"
 #include "runtime/participant.h"
+#include "runtime/window_solver.h"
 
 namespace kneecosim {
 
@@ -33,7 +33,7 @@ class RightLegParticipant final : public Participant {
   PedalCoupling pedal_;
   WindowSpan span_;
   std::vector<std::array<double, 2>> delayed_;  ///< left T, dT/dt at steps first - m .. last - m
-  model::CvodeIntegrator integrator_;
+  WindowSolver solver_;
 };
 
 }  // namespace kneecosim

@@ -10,11 +10,23 @@
 /// T(t - tau) analytic (its history for t < tau is T at negative times). Rows are CVODE's dense
 /// output at t_k.
 
+#include "model/cvode_integrator.h"
 #include "runtime/lockstep.h"
 
 namespace kneecosim {
 
 SteppingStats RunMonolithic(const Scenario& scenario, const RowSink& sink,
                             const ProgressCallback& progress = {});
+
+/// The tolerances of RunReference, whatever the scenario's cosim.rtol / cosim.atol.
+inline constexpr model::IntegratorTolerances kReferenceTolerances{1e-13, 1e-15};
+
+/// The tight reference (`--mode reference`): the same coupled system with an 8th-order explicit
+/// Runge-Kutta pair (ARKODE ERKStep, Fehlberg 13-7-8) at kReferenceTolerances, one run per
+/// macro interval so that every row is the end of a step, never an interpolation. Slower than
+/// RunMonolithic; what the co-simulation's and the monolithic run's errors are measured
+/// against (docs/waveform.md).
+SteppingStats RunReference(const Scenario& scenario, const RowSink& sink,
+                           const ProgressCallback& progress = {});
 
 }  // namespace kneecosim

@@ -13,7 +13,6 @@
 #include <vector>
 
 #include "model/crank.h"
-#include "model/cvode_integrator.h"
 #include "runtime/messages.h"
 #include "runtime/scenario.h"
 #include "runtime/waveform.h"
@@ -43,22 +42,6 @@ class Participant {
 
 /// Throws NumericalError naming the role, step, time and value if any state entry is NaN or Inf.
 void CheckFiniteState(Role role, std::int64_t step, double t_s, std::span<const double> state);
-
-/// One solver run over a window: restarts `integrator` at t_first from y0 (the inputs of the
-/// iteration are new), stops at t_last, and calls on_point(step, y) at every macro point after
-/// the start (dense output), after checking that y is finite.
-template <class OnPoint>
-void IntegrateWindow(model::CvodeIntegrator& integrator, const Scenario& scenario, Role role,
-                     const WindowSpan& span, std::span<const double> y0, OnPoint&& on_point) {
-  integrator.Reinitialize(scenario.TimeAt(span.first_step), y0);
-  integrator.SetStopTime(scenario.TimeAt(span.last_step));
-  for (std::int64_t step = span.first_step + 1; step <= span.last_step; ++step) {
-    const double t = scenario.TimeAt(step);
-    const auto y = integrator.AdvanceToInterpolated(t);
-    CheckFiniteState(role, step, t, y);
-    on_point(step, y);
-  }
-}
 
 /// u at t = 0 on knee `side` in its initial state, from the crank's initial state in the scenario
 /// (0 when the link's gain is zero): the knees' q''(0), which window 0's guess needs before any

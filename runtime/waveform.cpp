@@ -153,6 +153,7 @@ bool WaveformStore::Insert(const Waveform& waveform) {
     return false;
   }
   const Waveform& stored = waveforms_.emplace(key, waveform).first->second;
+  newest_window_ = std::max(newest_window_, waveform.window);
   if (converged_on_arrival) {
     if (waveform.iteration <= 1) Converge(stored);
   } else if (waveform.window < settled_windows_) {
@@ -181,17 +182,46 @@ WindowDecision WaveformStore::Decide(std::int64_t window) const {
   }
   if (counted.empty()) return {WindowDecision::State::kConverged, 1};
   const int max_iterations = scenario_.MaxIterations();
+  std::vector<double> residuals;
   for (int iteration = 1; iteration <= max_iterations; ++iteration) {
     bool accepted = true;
+    double largest = 0.0;
     for (const Role role : counted) {
       if (!plan_.Iterates(role) && iteration > 1) continue;  // its iteration 1 is final: 0
       const Waveform* waveform = Find(role, window, iteration);
       if (waveform == nullptr) return {WindowDecision::State::kPending, iteration};
       if (!(waveform->residual <= scenario_.cosim.tolerance)) accepted = false;
+      largest = LargerResidual(largest, waveform->residual);
     }
     if (accepted) return {WindowDecision::State::kConverged, iteration};
+    residuals.push_back(largest);
+    if (WindowStalled(residuals)) return {WindowDecision::State::kFailed, iteration, true};
   }
   return {WindowDecision::State::kFailed, max_iterations};
+}
+
+bool WindowStalled(std::span<const double> residuals) {
+  const std::size_t n = residuals.size();
+  if (n < 3) return false;
+  const double last = residuals[n - 1], before = residuals[n - 2], first = residuals[n - 3];
+  const double largest = *std::max_element(residuals.begin(), residuals.end());
+  // NaN compares false: a NaN residual is never a stall (the window fails at max_iterations).
+  return before > first / 2 && last > before / 2 && last <= kStallFraction * largest;
+}
+
+std::vector<double> WaveformStore::ResidualHistory(std::int64_t window, int iterations) const {
+  std::vector<double> history;
+  for (int iteration = 1; iteration <= iterations; ++iteration) {
+    double largest = 0.0;
+    for (const Role role : kAllRoles) {
+      if (!plan_.ResidualCounts(role) || (!plan_.Iterates(role) && iteration > 1)) continue;
+      if (const Waveform* waveform = Find(role, window, iteration)) {
+        largest = LargerResidual(largest, waveform->residual);
+      }
+    }
+    history.push_back(largest);
+  }
+  return history;
 }
 
 std::string DescribeWindow(const Scenario& scenario, const WindowSpan& span) {
@@ -217,12 +247,28 @@ void WaveformStore::ThrowIfFailed(std::int64_t window) const {
                       !plan_.Iterates(role) && decision.iteration > 1 ? 0.0 : waveform->residual));
     }
   }
+  const std::vector<double> history = ResidualHistory(window, decision.iteration);
+  std::vector<std::string> history_text;
+  for (const double residual : history) history_text.push_back(fmt::format("{:.2g}", residual));
+  if (decision.stalled) {
+    // The noise it stalls at, with a margin: a tolerance above it converges.
+    const double noise = *std::max_element(history.end() - 3, history.end());
+    throw ConvergenceError(fmt::format(
+        "{} stopped converging at iteration {}: the largest residual did not halve in two "
+        "iterations (by iteration: {}); residuals at iteration {}: {}; cosim.tolerance = {} is "
+        "below the noise of the window's outputs, and more iterations (cosim.max_iterations) "
+        "will not help: raise cosim.tolerance to {:.1g} or more",
+        DescribeWindow(scenario_, WindowAt(scenario_, window)), decision.iteration,
+        fmt::join(history_text, ", "), decision.iteration, fmt::join(residuals, ", "),
+        scenario_.cosim.tolerance, 2 * noise));
+  }
   throw ConvergenceError(fmt::format(
       "{} did not converge in {} iterations (cosim.max_iterations): residuals at iteration {}: "
-      "{}; cosim.tolerance = {}; raise cosim.max_iterations or cosim.tolerance, or shorten "
-      "cosim.window",
+      "{} (largest by iteration: {}); cosim.tolerance = {}; raise cosim.max_iterations or "
+      "cosim.tolerance, or shorten cosim.window",
       DescribeWindow(scenario_, WindowAt(scenario_, window)), decision.iteration,
-      decision.iteration, fmt::join(residuals, ", "), scenario_.cosim.tolerance));
+      decision.iteration, fmt::join(residuals, ", "), fmt::join(history_text, ", "),
+      scenario_.cosim.tolerance));
 }
 
 void WaveformStore::Converge(const Waveform& waveform) {
@@ -242,7 +288,10 @@ void WaveformStore::Converge(const Waveform& waveform) {
 }
 
 void WaveformStore::Settle() {
-  while (settled_windows_ < scenario_.WindowCount()) {
+  // Not past the newest window heard of: a window nobody iterates on is decided before any of
+  // its waveforms came, and settling all of them at once would keep a decision per window of
+  // the run.
+  while (settled_windows_ < scenario_.WindowCount() && settled_windows_ <= newest_window_) {
     const WindowDecision decision = Decide(settled_windows_);
     if (decision.state != WindowDecision::State::kConverged) return;
     double accepted = 0.0;
@@ -299,6 +348,7 @@ void WaveformStore::Reset(const RestartPoint& point) {
   decided_.clear();
   for (RoleSamples& samples : converged_) samples = RoleSamples{};
   settled_windows_ = std::max<std::int64_t>(point.window, 0);
+  newest_window_ = point.window - 1;
   discarded_windows_ = point.window < 0 ? -1 : point.window;
   discarded_steps_ = std::numeric_limits<std::int64_t>::min();
   if (point.window < 0) return;  // from the very start: nothing converged yet

@@ -105,7 +105,18 @@ struct WindowDecision {
   /// Converged or failed: the iteration; pending: the first iteration whose residuals are not
   /// all in yet.
   int iteration = 1;
+  /// Failed before cosim.max_iterations: the residuals stopped falling (WindowStalled).
+  bool stalled = false;
 };
+
+/// A window's iteration has stopped converging: its largest residual did not halve in each of
+/// the last two iterations although it had already fallen below kStallFraction of the largest
+/// one of the window. Before that a long or stiffly coupled window may stagnate and then
+/// converge (waveform relaxation converges superlinearly, after a hump): the fraction keeps
+/// those. After it, more iterations do not help: the outputs carry noise above the tolerance.
+/// `residuals[i]`: the largest counted residual of iteration i + 1.
+inline constexpr double kStallFraction = 1e-3;
+bool WindowStalled(std::span<const double> residuals);
 
 /// Every waveform a participant (or the recorder) has received, and the converged samples by
 /// (role, step). Waveforms of a role that does not iterate are converged on arrival; those of
@@ -127,8 +138,12 @@ class WaveformStore {
 
   /// The decision on `window` from the residuals received so far.
   WindowDecision Decide(std::int64_t window) const;
-  /// Throws ConvergenceError if `window` failed.
+  /// Throws ConvergenceError if `window` failed: it stalled (naming its residual history and
+  /// a tolerance that works) or took cosim.max_iterations.
   void ThrowIfFailed(std::int64_t window) const;
+  /// The largest counted residual of each of iterations 1 .. `iterations` of `window` (0 where
+  /// nothing is in).
+  std::vector<double> ResidualHistory(std::int64_t window, int iterations) const;
 
   /// The converged sample of (role, step), or null.
   const Sample* Converged(Role role, std::int64_t step) const;
@@ -167,6 +182,7 @@ class WaveformStore {
   std::array<RoleSamples, 3> converged_;
   std::map<std::int64_t, std::pair<int, double>> decided_;  ///< window -> iteration, residual
   std::int64_t settled_windows_ = 0;
+  std::int64_t newest_window_ = -1;      ///< the newest window of a waveform inserted
   std::int64_t discarded_windows_ = -1;  ///< waveforms of windows before it are not kept
   std::int64_t discarded_steps_ = std::numeric_limits<std::int64_t>::min();  ///< nor samples
   static constexpr std::int64_t kDecisionsKept = 4096;

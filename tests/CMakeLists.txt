@@ -3,7 +3,8 @@ include(GoogleTest)
 # Unit: pure functions and small classes.
 add_executable(kneecosim_unit_tests
   unit/torque_drive_test.cpp unit/crank_knee_test.cpp unit/cvode_integrator_test.cpp
-  unit/scenario_loader_test.cpp unit/runtime_test.cpp)
+  unit/scenario_loader_test.cpp unit/runtime_test.cpp
+  unit/one_step_integrator_test.cpp)
 target_link_libraries(kneecosim_unit_tests PRIVATE kneecosim_orchestrator_core GTest::gtest_main)
 gtest_discover_tests(kneecosim_unit_tests PROPERTIES LABELS unit TIMEOUT 60)
 
@@ -12,6 +13,12 @@ add_executable(kneecosim_integration_tests integration/cosim_test.cpp)
 target_link_libraries(kneecosim_integration_tests PRIVATE kneecosim_orchestrator_core GTest::gtest_main fmt::fmt)
 target_compile_definitions(kneecosim_integration_tests PRIVATE KNEECOSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(kneecosim_integration_tests PROPERTIES LABELS integration TIMEOUT 120)
+
+# Long: a 1000 s ride on both pedal maps (about 15 s), its own label.
+add_executable(kneecosim_long_tests integration/long_ride_test.cpp)
+target_link_libraries(kneecosim_long_tests PRIVATE kneecosim_orchestrator_core GTest::gtest_main fmt::fmt)
+target_compile_definitions(kneecosim_long_tests PRIVATE KNEECOSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(kneecosim_long_tests PROPERTIES LABELS long TIMEOUT 300)
 
 # The command line as a user runs it: outputs, bad input, refusal to overwrite.
 add_test(NAME cli_inproc

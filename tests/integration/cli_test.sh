@@ -243,14 +243,14 @@ set +e
 status=$?
 set -e
 check "solver failure exits 1" test $status -eq 1
-check "solver failure names the role and window" grep -q "left_leg: CVode failed.*iteration 1 of window 0" fault.err
+check "solver failure names the role and window" grep -q "left_leg: ERKStep failed between t = 0 and 0.1.*iteration 1 of window 0" fault.err
 check "solver failure leads with the model's terms" grep -q "run aborted: the solver could not integrate the left knee's equation" fault.err
 check "solver failure says what to try" grep -q "try values closer to the paper's" fault.err
-check "solver failure keeps the solver's text" grep -q "Solver: left_leg: CVode failed" fault.err
+check "solver failure keeps the solver's text" grep -q "Solver: left_leg: ERKStep failed" fault.err
 check "solver failure leaves no complete-looking CSV" test ! -e fault/trajectory.csv
 check "solver failure keeps the partial CSV" test -s fault/trajectory.csv.partial
 check "run.json says aborted" grep -q '"status": "aborted"' fault/run.json
-check "run.json gives the reason" grep -q '"reason": "the solver could not integrate the left knee.*Solver: left_leg: CVode failed' fault/run.json
+check "run.json gives the reason" grep -q '"reason": "the solver could not integrate the left knee.*Solver: left_leg: ERKStep failed' fault/run.json
 
 # The monolithic reference and a sweep with its force-velocity table.
 "$bin" run "$src/scenarios/pedaling.toml" --mode monolithic --out mono --no-plots > /dev/null

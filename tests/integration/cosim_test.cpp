@@ -192,31 +192,77 @@ namespace {
 
 // ---- Windowed waveform iteration (SPEC 3a), the default scheme.
 
-TEST(Waveform, PedalingAgreesWithMonolithicToTwoInAHundredMillion) {
-  const Scenario s = LoadScenario(ScenarioPath("pedaling.toml"));
-  ASSERT_EQ(s.cosim.scheme, CosimScheme::kWaveform);
-  SteppingStats stats;
-  const auto error = MaxColumnError(Cosim(s, &stats), Monolithic(s));
-  fmt::print(
-      "pedaling waveform vs monolithic, worst column: {:.3e}; {:.2f} iterations per "
-      "window (max {}), {:.4f} exchanges per step, residual accepted {:.2e}\n",
-      WorstError(error), stats.scheme.MeanIterations(), stats.scheme.max_iterations,
-      stats.scheme.ExchangesPerStep(stats.steps), stats.scheme.max_residual_accepted);
-  // Measured 1.6e-8 (SPEC 3a's target is 1e-8; README "Co-simulation schemes" says why not).
-  for (const double e : error) EXPECT_LE(e, 2e-8);
-  EXPECT_EQ(stats.scheme.windows, 100);
-  EXPECT_GE(stats.scheme.MeanIterations(), 2.0);  // coupled: at least one correction
-  EXPECT_LE(stats.scheme.max_iterations, 12);
-  EXPECT_LE(stats.scheme.max_residual_accepted, 1e-10);
+std::vector<TrajectoryRow> Reference(const Scenario& s) {
+  std::vector<TrajectoryRow> rows;
+  RunReference(s, [&](std::int64_t, const TrajectoryRow& r) { rows.push_back(r); });
+  return rows;
 }
 
-TEST(Waveform, ErrorFallsAsTheToleranceFalls) {
-  const auto reference = Monolithic(
-      LoadScenario(ScenarioPath("pedaling.toml"), {"cosim.rtol=1e-12", "cosim.atol=1e-14"}));
+/// The largest error over the six state columns (q, q' of both knees, theta, theta').
+double WorstStateError(const std::vector<double>& errors) {
+  return std::max({errors[1], errors[2], errors[4], errors[5], errors[7], errors[8]});
+}
+
+TEST(Reference, AgreesWithItselfOnAGridTwiceAsFine) {
+  // The tight reference must be far tighter than the errors measured against it (1e-11 and up).
+  const Scenario s = LoadScenario(ScenarioPath("pedaling.toml"), {"cosim.t_end=3"});
+  const Scenario fine =
+      LoadScenario(ScenarioPath("pedaling.toml"), {"cosim.t_end=3", "cosim.step=0.0005"});
+  const double difference = WorstStateError(MaxColumnError(Reference(s), Reference(fine), 2));
+  fmt::print("reference at h = 1 ms against h = 0.5 ms: {:.2e}\n", difference);
+  EXPECT_LE(difference, 2e-12);
+}
+
+TEST(Waveform, DefaultsAreWithinOneInAHundredMillionOfTheReference) {
+  for (const char* kinematics : {"cosine", "planar"}) {
+    const Scenario s = LoadScenario(ScenarioPath("pedaling.toml"),
+                                    {std::string("crank.kinematics=") + kinematics});
+    ASSERT_EQ(s.cosim.scheme, CosimScheme::kWaveform);
+    SteppingStats stats;
+    const auto error = MaxColumnError(Cosim(s, &stats), Reference(s));
+    fmt::print(
+        "pedaling ({}) waveform vs reference, worst state column: {:.3e}; {:.2f} iterations per "
+        "window (max {}), residual accepted {:.2e}\n",
+        kinematics, WorstStateError(error), stats.scheme.MeanIterations(),
+        stats.scheme.max_iterations, stats.scheme.max_residual_accepted);
+    for (const std::size_t column : {1, 2, 4, 5, 7, 8}) EXPECT_LE(error[column], 1e-8) << column;
+    EXPECT_EQ(stats.scheme.windows, 100);
+    EXPECT_GE(stats.scheme.MeanIterations(), 2.0);  // coupled: at least one correction
+    EXPECT_LE(stats.scheme.max_iterations, 8);
+    EXPECT_LE(stats.scheme.max_residual_accepted, 1e-10);
+  }
+}
+
+TEST(Waveform, ErrorFollowsTheIntegratorsToleranceAndStaysWithinTwiceMonolithic) {
+  // rtol 1e-8, 1e-10, 1e-12 with atol = rtol / 100 (docs/waveform.md, the table and the plot).
+  const std::vector<std::pair<const char*, std::vector<std::string>>> cases = {
+      {"pedaling.toml", {}}, {"pedaling.toml", {"crank.kinematics=planar"}}, {"paper.toml", {}}};
+  for (const auto& [file, extra] : cases) {
+    const auto reference = Reference(LoadScenario(ScenarioPath(file), extra));
+    double previous = 1.0;
+    for (const char* rtol : {"1e-8", "1e-10", "1e-12"}) {
+      std::vector<std::string> overrides = extra;
+      overrides.push_back(std::string("cosim.rtol=") + rtol);
+      overrides.push_back(fmt::format("cosim.atol={}", std::stod(rtol) / 100));
+      const Scenario s = LoadScenario(ScenarioPath(file), overrides);
+      const double cosim = WorstStateError(MaxColumnError(Cosim(s), reference));
+      const double monolithic = WorstStateError(MaxColumnError(Monolithic(s), reference));
+      fmt::print("{} {} rtol {}: waveform {:.3e}, monolithic {:.3e} ({:.2f} x)\n", file,
+                 extra.empty() ? "" : extra[0], rtol, cosim, monolithic, cosim / monolithic);
+      EXPECT_LT(cosim, previous) << file << " rtol " << rtol;
+      EXPECT_LE(cosim, 2 * monolithic) << file << " rtol " << rtol;
+      previous = cosim;
+    }
+  }
+}
+
+TEST(Waveform, ErrorFallsAsTheIterationToleranceFalls) {
+  const Scenario defaults = LoadScenario(ScenarioPath("pedaling.toml"));
+  const auto reference = Reference(defaults);
   double previous = 1.0;
   double previous_iterations = 0.0;
-  // Below 1e-4 the error stays at about 1.6e-8 (README, "Co-simulation schemes").
-  for (const char* tolerance : {"1e-1", "1e-2", "1e-4"}) {
+  // Down to the integrator's own error (1.7e-9 at the default rtol), reached at 1e-8.
+  for (const char* tolerance : {"1e-1", "1e-2", "1e-4", "1e-6"}) {
     SteppingStats stats;
     const double error =
         WorstError(MaxColumnError(Cosim(LoadScenario(ScenarioPath("pedaling.toml"),
@@ -229,6 +275,23 @@ TEST(Waveform, ErrorFallsAsTheToleranceFalls) {
     EXPECT_GT(stats.scheme.MeanIterations(), previous_iterations) << tolerance;
     previous = error;
     previous_iterations = stats.scheme.MeanIterations();
+  }
+}
+
+TEST(Waveform, TheIterationContractsToRoundOffOnBothMaps) {
+  // cosim.tolerance = 1e-13: the window's outputs are a smooth function of its inputs, so the
+  // iteration contracts below the integrator's tolerance (rtol 1e-10) down to round-off.
+  for (const char* kinematics : {"cosine", "planar"}) {
+    SteppingStats stats;
+    const Scenario s =
+        LoadScenario(ScenarioPath("pedaling.toml"),
+                     {"cosim.tolerance=1e-13", std::string("crank.kinematics=") + kinematics});
+    Cosim(s, &stats);
+    fmt::print("pedaling ({}), tolerance 1e-13: {:.2f} iterations per window (max {})\n",
+               kinematics, stats.scheme.MeanIterations(), stats.scheme.max_iterations);
+    EXPECT_EQ(stats.scheme.windows, 100);
+    EXPECT_LE(stats.scheme.max_residual_accepted, 1e-13);
+    EXPECT_LE(stats.scheme.max_iterations, 10);
   }
 }
 
@@ -271,6 +334,79 @@ TEST(Waveform, NonConvergenceFailsNamingTheWindowAndEachResidual) {
     }
   }
   EXPECT_EQ(rows.size(), 1u);  // only the converged row t = 0
+}
+
+/// A participant whose outputs carry noise of the given amplitude that changes with every
+/// iteration: what an adaptive integrator that re-chooses its steps in every iteration gave.
+class NoisyParticipant final : public Participant {
+ public:
+  NoisyParticipant(std::unique_ptr<Participant> inner, double amplitude)
+      : inner_(std::move(inner)), amplitude_(amplitude) {}
+  Role role() const override { return inner_->role(); }
+  std::vector<SampleKey> InitialInputs() const override { return inner_->InitialInputs(); }
+  std::vector<Sample> Initialize(const WaveformStore& inputs) override {
+    return inner_->Initialize(inputs);
+  }
+  std::vector<SampleKey> ConvergedInputs(const WindowSpan& span) const override {
+    return inner_->ConvergedInputs(span);
+  }
+  std::vector<Sample> Integrate(const WindowInputs& inputs) override {
+    std::vector<Sample> points = inner_->Integrate(inputs);
+    const double noise = (inputs.iteration() % 2 == 0 ? 1 : -1) * amplitude_;
+    for (Sample& point : points) {
+      if (auto* crank = std::get_if<CrankState>(&point)) crank->theta_rad += noise;
+    }
+    return points;
+  }
+
+ private:
+  std::unique_ptr<Participant> inner_;
+  double amplitude_;
+};
+
+/// The participants of `s`, the crank's outputs with noise of `amplitude`.
+std::vector<std::unique_ptr<Participant>> WithNoisyCrank(const Scenario& s, double amplitude) {
+  auto participants = MakeParticipants(s);
+  for (auto& participant : participants) {
+    if (participant->role() == Role::kCrank) {
+      participant = std::make_unique<NoisyParticipant>(std::move(participant), amplitude);
+    }
+  }
+  return participants;
+}
+
+TEST(Waveform, AStallIsNamedAtOnceWithItsResidualsAndAToleranceThatWorks) {
+  const Scenario s = LoadScenario(ScenarioPath("pedaling.toml"), {"cosim.t_end=1"});
+  std::vector<TrajectoryRow> rows;
+  std::string advised;
+  try {
+    RunInProcessCosim(s, WithNoisyCrank(s, 1e-9),
+                      [&](std::int64_t, const TrajectoryRow& r) { rows.push_back(r); });
+    FAIL() << "no ConvergenceError";
+  } catch (const ConvergenceError& error) {
+    const std::string what = error.what();
+    EXPECT_NE(what.find("window 0 (t = 0 to 0.1 s"), std::string::npos) << what;
+    // At once: within a few iterations of reaching the noise, not at cosim.max_iterations.
+    EXPECT_NE(what.find("stopped converging at iteration 7"), std::string::npos) << what;
+    EXPECT_NE(what.find("did not halve in two iterations (by iteration: 0.39, "), std::string::npos)
+        << what;
+    EXPECT_NE(what.find("more iterations (cosim.max_iterations) will not help"), std::string::npos)
+        << what;
+    const std::string advice = "raise cosim.tolerance to ";
+    const std::size_t at = what.find(advice);
+    ASSERT_NE(at, std::string::npos) << what;
+    advised =
+        what.substr(at + advice.size(), what.find(' ', at + advice.size()) - at - advice.size());
+  }
+  EXPECT_EQ(rows.size(), 1u);  // only the converged row t = 0
+  // The advice works: the same noise under the advised tolerance converges.
+  const Scenario advised_scenario =
+      LoadScenario(ScenarioPath("pedaling.toml"), {"cosim.t_end=1", "cosim.tolerance=" + advised});
+  EXPECT_GT(advised_scenario.cosim.tolerance, 1e-9);
+  EXPECT_EQ(RunInProcessCosim(advised_scenario, WithNoisyCrank(advised_scenario, 1e-9),
+                              [](std::int64_t, const TrajectoryRow&) {})
+                .scheme.windows,
+            10);
 }
 
 TEST(Jacobi, BytesOfTheJacobiSchemeDidNotChange) {

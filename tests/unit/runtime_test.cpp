@@ -7,8 +7,8 @@
 #include <random>
 
 #include "model/errors.h"
-#include "runtime/waveform.h"
 #include "runtime/trajectory.h"
+#include "runtime/waveform.h"
 
 namespace kneecosim {
 namespace {
@@ -36,6 +36,35 @@ TEST(FormatRow, RoundTripExact) {
   EXPECT_EQ(q, 1.0 / 3.0);
   EXPECT_EQ(omega, -2.5e-300);
   EXPECT_EQ(text.back(), '\n');
+}
+
+}  // namespace
+}  // namespace kneecosim
+
+namespace kneecosim {
+namespace {
+
+TEST(WindowStalled, ResidualsThatStopHalvingAfterFallingAreAStall) {
+  // The noise floor of an integrator that re-chooses its steps every iteration (main before
+  // the window integrator was frozen): 2e-10 again and again.
+  const std::vector<double> noisy = {0.39, 3.7e-4, 9.4e-6, 3.9e-8, 2.1e-10, 1.9e-10, 2.2e-10};
+  EXPECT_FALSE(WindowStalled(std::span(noisy).first(5)));
+  EXPECT_FALSE(WindowStalled(std::span(noisy).first(6)));  // one iteration without halving
+  EXPECT_TRUE(WindowStalled(noisy));                       // two
+}
+
+TEST(WindowStalled, AnEarlyHumpIsNotAStall) {
+  // Measured: pedaling with crank.stiffness=1000, link_damping=10, cosim.window=500: the
+  // residuals stagnate for two iterations before waveform relaxation's superlinear phase.
+  const std::vector<double> hump = {66, 65, 39, 30, 13, 1.5, 0.31, 7.7e-3, 5.0e-4, 5.6e-5, 3.5e-5};
+  for (std::size_t n = 1; n <= hump.size(); ++n) {
+    EXPECT_FALSE(WindowStalled(std::span(hump).first(n))) << n << " iterations";
+  }
+  // Contracting steadily, or too few iterations to tell: no stall either.
+  EXPECT_FALSE(WindowStalled(std::vector<double>{1.0, 0.4, 0.15, 0.06, 0.02}));
+  EXPECT_FALSE(WindowStalled(std::vector<double>{1e-12, 1e-12}));
+  // A NaN residual is never taken for a stall (the window fails at max_iterations instead).
+  EXPECT_FALSE(WindowStalled(std::vector<double>{1.0, 1e-6, NAN, NAN}));
 }
 
 }  // namespace

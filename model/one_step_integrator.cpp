@@ -21,6 +21,11 @@ OneStepIntegrator::OneStepIntegrator(std::string name, std::size_t dimension, Od
   if (y_ == nullptr || dense_ == nullptr)
     throw SolverError(name_ + ": N_VNew_Serial returned null");
   N_VConst(0.0, y_);
+  // The fused vector operations: one loop for a linear combination of the stages (ARKODE clones
+  // its vectors from y_, and the unfused fallback costs a call per term: with two or six
+  // components, the call overhead is the cost).
+  Check(N_VEnableFusedOps_Serial(y_, SUNTRUE), "N_VEnableFusedOps_Serial");
+  Check(N_VEnableFusedOps_Serial(dense_, SUNTRUE), "N_VEnableFusedOps_Serial");
   arkode_memory_ = ERKStepCreate(&OneStepIntegrator::RhsCallback, 0.0, y_, context_);
   if (arkode_memory_ == nullptr) throw SolverError(name_ + ": ERKStepCreate returned null");
   Check(ERKStepSetUserData(arkode_memory_, this), "ERKStepSetUserData");

@@ -3,9 +3,9 @@
 /// The participant seam. A participant integrates one iteration of one window as
 /// Integrate(inputs) -> its samples at the window's macro points: no threads, clocks or I/O
 /// inside, so the same object runs on the in-process bus and in its own process over DDS and
-/// gives the same bits. It keeps no state between calls but its solver's memory: its state at a
-/// window start is its own converged sample there (an exact restart point, SPEC 3a), and every
-/// input comes from the WindowInputs it is handed.
+/// gives the same bits. It keeps no state between calls but its solver's memory (the steps of
+/// the window being iterated): its state at a window start is its own converged sample there
+/// (an exact restart point, SPEC 3a), and every input comes from the WindowInputs it is handed.
 
 #include <cstdint>
 #include <span>
@@ -35,8 +35,9 @@ class Participant {
   /// Converged samples of the other roles that any iteration of `span` reads.
   virtual std::vector<SampleKey> ConvergedInputs(const WindowSpan& span) const = 0;
   /// Integrates one iteration of one window from the participant's own converged sample at the
-  /// window start: ONE solver run (restart at the start, stop time at the end, dense output at
-  /// the macro points). Returns the samples of steps first + 1 .. last.
+  /// window start: one run of its WindowSolver (runtime/window_solver.h: the steps chosen in
+  /// the window's first iteration, replayed in its later ones). Returns the samples of steps
+  /// first + 1 .. last.
   virtual std::vector<Sample> Integrate(const WindowInputs& inputs) = 0;
 };
 

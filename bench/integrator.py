@@ -10,7 +10,9 @@ Three parts, every figure from the runs of this invocation (docs/waveform.md exp
    against rtol.
 2. Speed: pedaling and paper (t_end --speed-t-end, default 60): steps/s of the stepping loop
    (run.json) of monolithic, waveform in-process and waveform over DDS (udp), medians of
-   --repeat runs taken in turn, and each as a ratio to monolithic of the same run set.
+   --repeat runs taken in turn, and each as a ratio to monolithic of the same run set; with
+   --baseline BIN the same rows for another build (e.g. main before a change), its runs in turn
+   with ours.
 3. Long rides: paper, pedaling and planar at t_end --long-t-end (default 3600), in-process and
    over DDS: wall time, steps/s, iterations per window, the peak resident memory of the largest
    process (its own and its children's: for DDS the largest of the four processes), and whether
@@ -24,6 +26,7 @@ Not a timed test: a measurement for a shared, noisy 2-core machine.
 
 Usage: bench/integrator.py [--kneecosim build/release/app/kneecosim] [--repeat 3]
                            [--parts accuracy,speed,long] [--plot docs/waveform_error_vs_rtol.png]
+                           [--baseline OTHER_BUILD/app/kneecosim]
                            [--markdown bench/INTEGRATOR.md]
 
 Every DDS run gets its own domain id (140 + run index modulo 90).
@@ -108,6 +111,8 @@ def main():
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--parts", default="accuracy,speed,long")
     parser.add_argument("--speed-t-end", default="60")
+    parser.add_argument("--baseline", help="another kneecosim binary (an earlier build) whose "
+                        "speed rows are measured in the same run, its runs in turn with ours")
     parser.add_argument("--long-t-end", default="3600")
     parser.add_argument("--plot", help="write the error-vs-rtol plot to this PNG")
     parser.add_argument("--markdown", help="write the tables to this file")
@@ -151,27 +156,37 @@ def main():
 
     if "speed" in parts:
         steal = Steal()
+        binaries = [("this build", args.kneecosim)]
+        if args.baseline:
+            binaries.append(("baseline", args.baseline))
         emit(f"Speed: steps/s of the stepping loop, t_end {args.speed_t_end}, median of "
-             f"{args.repeat} (runs taken in turn), ratio to monolithic of the same runs.")
+             f"{args.repeat} (every binary's runs taken in turn), ratio to monolithic of the "
+             "same binary and runs.")
+        if args.baseline:
+            emit(f"Baseline: {args.baseline}.")
         emit()
-        emit("| scenario | monolithic | waveform inproc | ratio | waveform dds udp | ratio | "
-             "iterations per window |")
-        emit("|---|---|---|---|---|---|---|")
+        emit("| scenario | binary | monolithic | waveform inproc | ratio | waveform dds udp | ratio "
+             "| iterations per window |")
+        emit("|---|---|---|---|---|---|---|---|")
         t_end = ["--set", f"cosim.t_end={args.speed_t_end}"]
         for case in ["pedaling", "planar", "paper"]:
-            rates = {"mono": [], "inproc": [], "dds": []}
-            iterations = 0.0
+            rates = {}
+            iterations = {}
             for _ in range(args.repeat):
-                for label, arguments in (("mono", ["--mode", "monolithic"]),
-                                         ("inproc", ["--transport", "inproc"]),
-                                         ("dds", ["--transport", "dds", "--dds-transport", "udp"])):
-                    summary, _, _, _ = run(args.kneecosim, case, t_end + arguments)
-                    rates[label].append(summary["steps_per_second"])
-                    if label == "inproc":
-                        iterations = summary["scheme"]["iterations_per_window_mean"]
-            mono, inproc, dds = (statistics.median(rates[k]) for k in ("mono", "inproc", "dds"))
-            emit(f"| {case} | {mono:,.0f} | {inproc:,.0f} | {inproc / mono:.2f} | {dds:,.0f} | "
-                 f"{dds / mono:.2f} | {iterations:.2f} |")
+                for name, binary in binaries:
+                    for label, arguments in (("mono", ["--mode", "monolithic"]),
+                                             ("inproc", ["--transport", "inproc"]),
+                                             ("dds", ["--transport", "dds", "--dds-transport",
+                                                      "udp"])):
+                        summary, _, _, _ = run(binary, case, t_end + arguments)
+                        rates.setdefault((name, label), []).append(summary["steps_per_second"])
+                        if label == "inproc":
+                            iterations[name] = summary["scheme"]["iterations_per_window_mean"]
+            for name, _ in binaries:
+                mono, inproc, dds = (statistics.median(rates[(name, k)])
+                                     for k in ("mono", "inproc", "dds"))
+                emit(f"| {case} | {name} | {mono:,.0f} | {inproc:,.0f} | {inproc / mono:.2f} | "
+                     f"{dds:,.0f} | {dds / mono:.2f} | {iterations[name]:.2f} |")
         emit()
         emit(f"Steal time over the speed runs: {steal.percent():.1f} %.")
         emit()

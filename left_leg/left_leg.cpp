@@ -18,16 +18,29 @@ LeftLegParticipant::LeftLegParticipant(const Scenario& scenario)
           },
           scenario_) {}
 
-double LeftLegParticipant::Acceleration(double t, double q, double qdot) const {
-  const double drive =
-      scenario_.left_drive_gain * model::EvaluateTorqueDrive(scenario_.drive, t).torque;
+void DriveMemo::Begin(bool record) {
+  record_ = record;
+  next_ = 0;
+  if (record) entries_.clear();
+}
+
+model::TorqueSample DriveMemo::At(const model::TorqueDriveParams& params, double t_s) {
+  if (!record_) {
+    if (next_ < entries_.size() && entries_[next_].first == t_s) return entries_[next_++].second;
+    return model::EvaluateTorqueDrive(params, t_s);
+  }
+  entries_.emplace_back(t_s, model::EvaluateTorqueDrive(params, t_s));
+  ++next_;
+  return entries_.back().second;
+}
+
+double LeftLegParticipant::Acceleration(double t, double q, double qdot) {
+  const double drive = scenario_.left_drive_gain * drive_.At(scenario_.drive, t).torque;
   return model::KneeAcceleration(scenario_.knee, q, qdot, drive, pedal_.CleatTorque(t, q, qdot));
 }
 
-LegState LeftLegParticipant::MakeSample(std::int64_t step, double q, double qdot,
-                                        double qddot) const {
-  const model::TorqueSample drive =
-      model::EvaluateTorqueDrive(scenario_.drive, scenario_.TimeAt(step));
+LegState LeftLegParticipant::MakeSample(std::int64_t step, double q, double qdot, double qddot) {
+  const model::TorqueSample drive = drive_.At(scenario_.drive, scenario_.TimeAt(step));
   return LegState{Role::kLeftLeg,
                   step,
                   q,
@@ -63,6 +76,7 @@ std::vector<Sample> LeftLegParticipant::Integrate(const WindowInputs& inputs) {
   const WindowSpan& span = inputs.span();
   const LegState& start = inputs.Leg(Role::kLeftLeg, span.first_step);
   pedal_.Bind(inputs);
+  drive_.Begin(inputs.iteration() <= 1);
   const std::array<double, 2> y0 = {start.q_rad, start.qdot_rad_s};
   std::vector<Sample> points;
   points.reserve(static_cast<std::size_t>(span.last_step - span.first_step));

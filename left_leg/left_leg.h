@@ -11,6 +11,24 @@
 
 namespace kneecosim {
 
+/// The drive T(t), dT/dt(t) at the times of one window's runs, in the order they are asked for.
+/// A window's later iterations replay the steps of its first one, so they evaluate the
+/// right-hand side (and the samples) at exactly the same times, and the drive, a function of t
+/// alone, is looked up instead of evaluated again: a quarter of the left leg's work. Exact: a
+/// time that differs from the one recorded at that place is evaluated.
+class DriveMemo {
+ public:
+  /// A window's run begins: its first iteration records (what it held is forgotten), a later
+  /// one reads from the start.
+  void Begin(bool record);
+  model::TorqueSample At(const model::TorqueDriveParams& params, double t_s);
+
+ private:
+  std::vector<std::pair<double, model::TorqueSample>> entries_;
+  std::size_t next_ = 0;
+  bool record_ = true;
+};
+
 class LeftLegParticipant final : public Participant {
  public:
   explicit LeftLegParticipant(const Scenario& scenario);
@@ -20,12 +38,13 @@ class LeftLegParticipant final : public Participant {
   std::vector<Sample> Integrate(const WindowInputs& inputs) override;
 
  private:
-  double Acceleration(double t, double q, double qdot) const;
-  LegState MakeSample(std::int64_t step, double q, double qdot, double qddot) const;
+  double Acceleration(double t, double q, double qdot);
+  LegState MakeSample(std::int64_t step, double q, double qdot, double qddot);
 
   Scenario scenario_;
   CouplingPlan plan_;
   PedalCoupling pedal_;  ///< the crank input of the iteration being integrated, read by the RHS
+  DriveMemo drive_;      ///< T(t) of the window being iterated
   WindowSolver solver_;
 };
 

@@ -10,18 +10,6 @@
 
 namespace kneecosim {
 
-HermiteValue CubicHermite(double t0, double h, double p0, double m0, double p1, double m1,
-                          double t) {
-  const double s = (t - t0) / h;
-  const double s2 = s * s;
-  const double s3 = s2 * s;
-  const double value = (2 * s3 - 3 * s2 + 1) * p0 + (s3 - 2 * s2 + s) * h * m0 +
-                       (-2 * s3 + 3 * s2) * p1 + (s3 - s2) * h * m1;
-  const double rate = ((6 * s2 - 6 * s) * p0 + (-6 * s2 + 6 * s) * p1) / h +
-                      (3 * s2 - 4 * s + 1) * m0 + (3 * s2 - 2 * s) * m1;
-  return {value, rate};
-}
-
 WindowSpan WindowAt(const Scenario& scenario, std::int64_t index) {
   const std::int64_t w = scenario.WindowSteps();
   return {index, index * w, std::min((index + 1) * w, scenario.StepCount())};

@@ -42,8 +42,19 @@ struct HermiteValue {
   double value;
   double rate;
 };
-HermiteValue CubicHermite(double t0, double h, double p0, double m0, double p1, double m1,
-                          double t);
+/// Inline: the right-hand sides call it several times per evaluation, and most read the value
+/// only.
+inline HermiteValue CubicHermite(double t0, double h, double p0, double m0, double p1, double m1,
+                                 double t) {
+  const double s = (t - t0) / h;
+  const double s2 = s * s;
+  const double s3 = s2 * s;
+  const double value = (2 * s3 - 3 * s2 + 1) * p0 + (s3 - 2 * s2 + s) * h * m0 +
+                       (-2 * s3 + 3 * s2) * p1 + (s3 - s2) * h * m1;
+  const double rate = ((6 * s2 - 6 * s) * p0 + (-6 * s2 + 6 * s) * p1) / h +
+                      (3 * s2 - 4 * s + 1) * m0 + (3 * s2 - 2 * s) * m1;
+  return {value, rate};
+}
 
 /// The steps of one window: its points are first_step (the start, converged) .. last_step.
 struct WindowSpan {

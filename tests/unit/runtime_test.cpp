@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <random>
 
+#include "left_leg/left_leg.h"
 #include "model/errors.h"
 #include "runtime/trajectory.h"
 #include "runtime/waveform.h"
@@ -65,6 +66,34 @@ TEST(WindowStalled, AnEarlyHumpIsNotAStall) {
   EXPECT_FALSE(WindowStalled(std::vector<double>{1e-12, 1e-12}));
   // A NaN residual is never taken for a stall (the window fails at max_iterations instead).
   EXPECT_FALSE(WindowStalled(std::vector<double>{1.0, 1e-6, NAN, NAN}));
+}
+
+}  // namespace
+}  // namespace kneecosim
+
+namespace kneecosim {
+namespace {
+
+TEST(DriveMemo, AReplayReadsWhatItsFirstRunEvaluatedAndEvaluatesAnyOtherTime) {
+  const model::TorqueDriveParams drive;
+  DriveMemo memo;
+  memo.Begin(true);
+  const double times[] = {0.1, 0.1025, 0.105};
+  for (const double t : times) {
+    EXPECT_EQ(memo.At(drive, t).torque, model::EvaluateTorqueDrive(drive, t).torque);
+  }
+  memo.Begin(false);
+  for (const double t : times) {
+    const auto sample = memo.At(drive, t);
+    EXPECT_EQ(sample.torque, model::EvaluateTorqueDrive(drive, t).torque);
+    EXPECT_EQ(sample.torque_rate, model::EvaluateTorqueDrive(drive, t).torque_rate);
+  }
+  // A time that is not the one recorded at that place (and every one after it) is evaluated.
+  memo.Begin(false);
+  EXPECT_EQ(memo.At(drive, 0.3).torque, model::EvaluateTorqueDrive(drive, 0.3).torque);
+  EXPECT_EQ(memo.At(drive, 0.1025).torque, model::EvaluateTorqueDrive(drive, 0.1025).torque);
+  EXPECT_NE(model::EvaluateTorqueDrive(drive, 0.3).torque,
+            model::EvaluateTorqueDrive(drive, 0.1).torque);
 }
 
 }  // namespace

@@ -14,7 +14,12 @@ namespace kneecosim::model {
 OneStepIntegrator::OneStepIntegrator(std::string name, std::size_t dimension, OdeRightHandSide rhs,
                                      IntegratorTolerances tolerances, double max_step_s,
                                      ErkMethod method)
-    : name_(std::move(name)), dimension_(dimension), rhs_(std::move(rhs)), tolerances_(tolerances) {
+    : name_(std::move(name)),
+      dimension_(dimension),
+      rhs_(std::move(rhs)),
+      tolerances_(tolerances),
+      last_rhs_y_(dimension),
+      last_rhs_ydot_(dimension) {
   Check(SUNContext_Create(nullptr, &context_), "SUNContext_Create");
   y_ = N_VNew_Serial(static_cast<sunindextype>(dimension_), context_);
   dense_ = N_VNew_Serial(static_cast<sunindextype>(dimension_), context_);
@@ -70,9 +75,24 @@ void OneStepIntegrator::ErrorHandler(int error_code, const char*, const char* fu
 
 int OneStepIntegrator::RhsCallback(double t, N_Vector y, N_Vector ydot, void* user_data) {
   auto* self = static_cast<OneStepIntegrator*>(user_data);
+  const double* state = N_VGetArrayPointer(y);
+  double* rate = N_VGetArrayPointer(ydot);
+  // ARKODE 6.4's degree-4 dense output evaluates the right-hand side at (t_new - h/3, its cubic
+  // interpolant there) on every call, the same point for every macro point inside a step: the
+  // last evaluation is kept and handed back for the same (t, y), bit for bit. Within a run the
+  // right-hand side is a function of (t, y) alone (its inputs are bound before the run).
+  if (self->last_rhs_valid_ && t == self->last_rhs_t_ &&
+      std::equal(state, state + self->dimension_, self->last_rhs_y_.begin())) {
+    std::copy(self->last_rhs_ydot_.begin(), self->last_rhs_ydot_.end(), rate);
+    return 0;
+  }
   try {
-    self->rhs_(t, std::span<const double>(N_VGetArrayPointer(y), self->dimension_),
-               std::span<double>(N_VGetArrayPointer(ydot), self->dimension_));
+    self->rhs_(t, std::span<const double>(state, self->dimension_),
+               std::span<double>(rate, self->dimension_));
+    self->last_rhs_t_ = t;
+    std::copy(state, state + self->dimension_, self->last_rhs_y_.begin());
+    std::copy(rate, rate + self->dimension_, self->last_rhs_ydot_.begin());
+    self->last_rhs_valid_ = true;
     return 0;
   } catch (...) {
     self->rhs_exception_ = std::current_exception();
@@ -103,6 +123,7 @@ void OneStepIntegrator::Run(double t0, std::span<const double> y0,
   }
   std::copy(y0.begin(), y0.end(), N_VGetArrayPointer(y_));
   time_ = t0;
+  last_rhs_valid_ = false;  // the inputs the right-hand side reads may have changed
   last_solver_message_.clear();
   // ReInit, not ERKStepReset: a reset keeps the step counter and the controller's error and
   // step history, so that a run would choose other steps after earlier runs than in a fresh

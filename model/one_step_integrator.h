@@ -96,6 +96,10 @@ class OneStepIntegrator {
   std::vector<double> steps_;        ///< of the last kChoose run
   double steps_from_s_ = 0.0, steps_to_s_ = -1.0;  ///< its start and end
   double time_ = 0.0;
+  /// The last right-hand side evaluation of the current run (RhsCallback).
+  bool last_rhs_valid_ = false;
+  double last_rhs_t_ = 0.0;
+  std::vector<double> last_rhs_y_, last_rhs_ydot_;
   long steps_taken_ = 0;
   long rhs_evaluations_before_ = 0;  ///< before the last ReInit
 };

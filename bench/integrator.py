@@ -71,8 +71,22 @@ class Steal:
         return 100.0 * (steal - self.steal) / max(1, total - self.total)
 
 
-def run(kneecosim, case, arguments, keep_rows=False):
-    """One `kneecosim run` without plots: (run.json, rows or None, wall s, peak RSS in MiB)."""
+def waited(command):
+    """Runs command to its end: (exit status, stderr, wall s, peak RSS in MiB of it and its
+    waited-for children, the largest one)."""
+    start = time.monotonic()
+    child = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    stderr = child.stderr.read()
+    child.stderr.close()
+    # wait4: the child's usage, its waited-for children included (ru_maxrss: the largest).
+    _, status, usage = os.wait4(child.pid, 0)
+    child.returncode = os.waitstatus_to_exitcode(status)
+    return child.returncode, stderr, time.monotonic() - start, usage.ru_maxrss / 1024.0
+
+
+def run(kneecosim, case, arguments, keep_rows=False, plot=False):
+    """One `kneecosim run` without plots: (run.json, rows or None, wall s, peak RSS in MiB); with
+    plot, also the wall s and peak RSS of drawing its trajectory.png (kneecosim-plot)."""
     global run_index
     run_index += 1
     scenario, extra = CASES[case]
@@ -80,24 +94,24 @@ def run(kneecosim, case, arguments, keep_rows=False):
         out = os.path.join(work, "run")
         command = [kneecosim, "run", os.path.join(REPO, "scenarios", f"{scenario}.toml"), "--out",
                    out, "--no-plots", "--domain", str(140 + run_index % 90)] + extra + arguments
-        start = time.monotonic()
-        child = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                                 text=True)
-        # wait4: the child's usage, its waited-for children included (ru_maxrss: the largest).
-        _, status, usage = os.wait4(child.pid, 0)
-        wall = time.monotonic() - start
-        stderr = child.stderr.read()
-        child.stderr.close()
-        child.returncode = os.waitstatus_to_exitcode(status)
-        if child.returncode != 0:
-            sys.exit(f"bench: {' '.join(command)} failed ({child.returncode}):\n{stderr}")
+        status, stderr, wall, rss = waited(command)
+        if status != 0:
+            sys.exit(f"bench: {' '.join(command)} failed ({status}):\n{stderr}")
         with open(os.path.join(out, "run.json")) as record:
             summary = json.load(record)
         rows = None
         if keep_rows:
             with open(os.path.join(out, "trajectory.csv")) as trajectory:
                 rows = [[float(x) for x in row] for row in list(csv.reader(trajectory))[1:]]
-        return summary, rows, wall, usage.ru_maxrss / 1024.0
+        if plot:
+            plotter = os.path.join(os.path.dirname(kneecosim), "kneecosim-plot")
+            status, stderr, plot_wall, plot_rss = waited(
+                [plotter, "--csv", os.path.join(out, "trajectory.csv"), "--out",
+                 os.path.join(out, "trajectory.png"), "--crank"])
+            if status != 0:
+                sys.exit(f"bench: kneecosim-plot failed ({status}):\n{stderr}")
+            return summary, rows, wall, rss, plot_wall, plot_rss
+        return summary, rows, wall, rss
 
 
 def largest_state_error(rows, reference):
@@ -196,16 +210,23 @@ def main():
         emit(f"Long rides: t_end {args.long_t_end} s (and 60 s for the memory of a short ride).")
         emit()
         emit("| scenario | transport | wall s | steps/s | iterations per window (mean / max) | "
-             "peak RSS MiB (largest process) | peak RSS at t_end 60 | same bytes as inproc |")
-        emit("|---|---|---|---|---|---|---|---|")
+             "peak RSS MiB (largest process) | peak RSS at t_end 60 | same bytes as inproc | "
+             "trajectory.png: wall s, peak RSS MiB |")
+        emit("|---|---|---|---|---|---|---|---|---|")
         for case in CASES:
             sha = None
             for transport in ("inproc", "dds"):
                 arguments = ["--transport", transport]
                 _, _, _, short_rss = run(args.kneecosim, case,
                                          arguments + ["--set", "cosim.t_end=60"])
-                summary, _, wall, rss = run(args.kneecosim, case,
-                                            arguments + ["--set", f"cosim.t_end={args.long_t_end}"])
+                long_arguments = arguments + ["--set", f"cosim.t_end={args.long_t_end}"]
+                plotted = "-"
+                if transport == "inproc":
+                    summary, _, wall, rss, plot_wall, plot_rss = run(args.kneecosim, case,
+                                                                     long_arguments, plot=True)
+                    plotted = f"{plot_wall:.1f} s, {plot_rss:.1f}"
+                else:
+                    summary, _, wall, rss = run(args.kneecosim, case, long_arguments)
                 scheme = summary["scheme"]
                 same = "-" if sha is None else ("yes" if summary["trajectory_sha256"] == sha
                                                 else "NO")
@@ -213,7 +234,7 @@ def main():
                 emit(f"| {case} | {transport} | {wall:.1f} | {summary['steps_per_second']:,.0f} | "
                      f"{scheme['iterations_per_window_mean']:.2f} / "
                      f"{scheme['iterations_per_window_max']} | {rss:.1f} | {short_rss:.1f} | "
-                     f"{same} |")
+                     f"{same} | {plotted} |")
         emit()
         emit(f"Steal time over the long rides: {steal.percent():.1f} %.")
         emit()

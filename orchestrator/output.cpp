@@ -185,21 +185,28 @@ void WriteRunJson(const fs::path& folder, const nlohmann::ordered_json& json) {
   fs::rename(temporary, folder / "run.json");
 }
 
-std::vector<TrajectoryRow> ReadTrajectory(const fs::path& csv) {
+void ForEachTrajectoryRow(const fs::path& csv,
+                          const std::function<void(std::size_t, const TrajectoryRow&)>& on_row) {
   std::ifstream in(csv);
   if (!in) throw Error("cannot read " + csv.string());
   std::string line;
   std::getline(in, line);
-  std::vector<TrajectoryRow> rows;
+  std::size_t index = 0;
   while (std::getline(in, line)) {
     TrajectoryRow r;
     if (std::sscanf(line.c_str(), "%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf", &r.t_s, &r.left_q,
                     &r.left_qdot, &r.left_torque, &r.right_q, &r.right_qdot, &r.right_torque,
                     &r.crank_theta, &r.crank_omega) != 9) {
-      throw Error(fmt::format("{}: malformed row {}", csv.string(), rows.size() + 2));
+      throw Error(fmt::format("{}: malformed row {}", csv.string(), index + 2));
     }
-    rows.push_back(r);
+    on_row(index++, r);
   }
+}
+
+std::vector<TrajectoryRow> ReadTrajectory(const fs::path& csv) {
+  std::vector<TrajectoryRow> rows;
+  ForEachTrajectoryRow(csv,
+                       [&rows](std::size_t, const TrajectoryRow& row) { rows.push_back(row); });
   return rows;
 }
 

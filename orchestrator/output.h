@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -73,6 +74,9 @@ void WriteRunJson(const std::filesystem::path& folder, const nlohmann::ordered_j
 
 /// Reads a trajectory.csv written by TrajectoryWriter.
 std::vector<TrajectoryRow> ReadTrajectory(const std::filesystem::path& csv);
+/// The same, a row at a time (an hour's file is over 600 MB): on_row(row index, row).
+void ForEachTrajectoryRow(const std::filesystem::path& csv,
+                          const std::function<void(std::size_t, const TrajectoryRow&)>& on_row);
 
 /// The interpreter and script that draw the plots (Debian python3 + matplotlib).
 struct PlotCommand {

@@ -662,8 +662,7 @@ struct DdsOrchestrator::Impl {
       if (options.pace > 0.0 && granted < last_step) {
         const double next_s = PacedWallTime(scenario, options.pace,
                                             granted + 1 - paced_from + PaceGranularity(scenario));
-        wake_at = std::min(wake_at, start + std::chrono::duration_cast<Clock::duration>(
-                                                std::chrono::duration<double>(next_s)));
+        wake_at = std::min(wake_at, PacedDeadline(start, next_s));
         progress_deadline = std::max(progress_deadline, wake_at + Seconds(options.step_timeout_s));
       }
       if (!changed.wait_until(lock, wake_at,

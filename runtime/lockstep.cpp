@@ -25,6 +25,13 @@ double PacedWallTime(const Scenario& scenario, double pace, std::int64_t steps) 
   return static_cast<double>(steps) * scenario.cosim.step_s / pace;
 }
 
+std::chrono::steady_clock::time_point PacedDeadline(std::chrono::steady_clock::time_point start,
+                                                    double seconds) {
+  constexpr double kYear_s = 365.25 * 24 * 3600;
+  return start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                     std::chrono::duration<double>(std::clamp(seconds, 0.0, kYear_s)));
+}
+
 SteppingStats RunInProcessCosim(const Scenario& scenario,
                                 std::vector<std::unique_ptr<Participant>> participants,
                                 const RowSink& sink, const ProgressCallback& progress,
@@ -100,9 +107,12 @@ SteppingStats RunInProcessCosim(const Scenario& scenario,
           // Paced: wait for the next step's wall time.
           const double next_s =
               PacedWallTime(scenario, pace, granted + 1 - first + PaceGranularity(scenario));
-          std::this_thread::sleep_until(
-              start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                          std::chrono::duration<double>(next_s)));
+          const auto deadline = PacedDeadline(start, next_s);
+          if (io.pace_wait) {
+            io.pace_wait(deadline);
+          } else {
+            std::this_thread::sleep_until(deadline);
+          }
           continue;
         }
         std::vector<std::string> waiting;

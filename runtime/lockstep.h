@@ -45,6 +45,10 @@ std::int64_t PacedGrant(const Scenario& scenario, double pace, double elapsed_s)
 std::int64_t PaceGranularity(const Scenario& scenario);
 /// The wall time (s after stepping started) at which `steps` steps may have been taken.
 double PacedWallTime(const Scenario& scenario, double pace, std::int64_t steps);
+/// `start` + `seconds` as a time point, `seconds` capped at a year (a pace of 1e-300 would
+/// overflow the clock's range: the wait is then one that only a stop ends).
+std::chrono::steady_clock::time_point PacedDeadline(std::chrono::steady_clock::time_point start,
+                                                    double seconds);
 
 /// What a stepping loop hands out and may start from, whatever the transport.
 struct StepIo {
@@ -53,6 +57,9 @@ struct StepIo {
   CheckpointCallback checkpoint;  ///< at every restart point, after its row went to the sink
   /// Go on from here (rows 0 .. resume->point.step are written already); null: from t = 0.
   const RecorderCheckpoint* resume = nullptr;
+  /// A paced run's wait for its next grant: returns at the deadline, or throws as soon as the
+  /// run is to stop (a signal). Unset: a plain sleep (tests).
+  std::function<void(std::chrono::steady_clock::time_point)> pace_wait;
 };
 
 /// Runs the participants for scenario.StepCount() steps; every row goes to `io.sink`.

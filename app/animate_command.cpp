@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "dds/dds_cli.h"
 #include "model/errors.h"
 #include "orchestrator/output.h"
 
@@ -113,7 +114,7 @@ void AddAnimateCommand(CLI::App& app, std::function<int()>& action) {
   animate->add_option("run_dir", options->run_dir, "The run's output folder (of `kneecosim run`)")
       ->required();
   animate->add_option("--format", options->format, "mp4 (H.264, 30 fps) or gif (20 fps)")
-      ->check(CLI::IsMember({"mp4", "gif"}));
+      ->check(OneOf({"mp4", "gif"}));
   animate->add_option("--out", options->out,
                       "Video file to write (must not exist); default RUN_DIR/animation.FORMAT");
   animate->callback([options, animate, &action] {

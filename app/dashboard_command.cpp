@@ -335,17 +335,21 @@ void AddDashboardCommand(CLI::App& app, std::function<int()>& action) {
       "Serve a live web page of every run on a DDS domain: participants, status, steps/s, plots "
       "of both knees and the crank, an animated stick figure (passive; GET only)");
   command->add_option("--domain", options->domain, "DDS domain id of the runs")
-      ->check(CLI::Range(0, 232));
+      ->check(WholeNumberIn(0, 232));
   command->add_option("--dds-transport", options->dds_transport, kDdsTransportHelp)
-      ->check(CLI::IsMember(DdsTransportChoices()));
+      ->check(OneOf(DdsTransportChoices()));
   command->add_option("--run-id", options->run_id, "Only this run (default: every run seen)");
-  command->add_option("--port", options->port,
-                      "TCP port of the page (default 8080; 0: any free port, printed)");
+  command
+      ->add_option("--port", options->port,
+                   "TCP port of the page (default 8080; 0: any free port, printed)")
+      ->check(WholeNumberIn(0, 65535));
   command->add_option("--bind", options->bind,
                       "Address to listen on (default 127.0.0.1: this host only; 0.0.0.0: every "
                       "interface)");
-  command->add_option("--plot-every", options->plot_every,
-                      "Send every Nth step to the plots (default 10)");
+  command
+      ->add_option("--plot-every", options->plot_every,
+                   "Send every Nth step to the plots (default 10)")
+      ->check(WholeNumberIn(1, 1000000));
   command->add_option(
       "--web-dir", options->web_dir,
       std::string("Folder with the page's files (default: the build's ") + KNEECOSIM_WEB_DIR + ")");

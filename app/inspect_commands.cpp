@@ -37,7 +37,7 @@ void AddCommonOptions(CLI::App* command, CommonOptions& common, bool with_run_id
   command->add_option("--domain", common.domain, "DDS domain id of the run")
       ->check(WholeNumberIn(0, 232));
   command->add_option("--dds-transport", common.dds_transport, kDdsTransportHelp)
-      ->check(CLI::IsMember(DdsTransportChoices()));
+      ->check(OneOf(DdsTransportChoices()));
   if (with_run_id) {
     command->add_option("--run-id", common.run_id, "Only samples of this run (default: any)");
   }
@@ -88,7 +88,8 @@ void AddInspectCommands(CLI::App& app, std::function<int()>& action) {
   AddCommonOptions(echo, options->common, true);
   echo->add_option("--count", options->echo.count, "Stop after N samples (default: until Ctrl-C)")
       ->check(WholeNumberIn(0));
-  echo->add_option("--format", options->echo_format, "text (default), json or csv");
+  echo->add_option("--format", options->echo_format, "text (default), json or csv")
+      ->check(OneOf({"text", "json", "csv"}));
   echo->add_option("--timeout", options->echo.timeout_s,
                    "Exit 1 if --count samples have not arrived within S seconds (default: wait)")
       ->check(NumberAbove(0, true));
@@ -128,7 +129,8 @@ void AddInspectCommands(CLI::App& app, std::function<int()>& action) {
   record->add_option("--out", options->record_out, "New folder to write (must not exist)")
       ->required();
   AddCommonOptions(record, options->common, true);
-  record->add_option("--format", options->record_format, "csv (default) or jsonl");
+  record->add_option("--format", options->record_format, "csv (default) or jsonl")
+      ->check(OneOf({"csv", "jsonl"}));
   record->add_flag("--reliable-state", options->record.reliable_state,
                    "Read the per-step state topics RELIABLE too (lossless, slows the lockstep)");
   record

@@ -18,6 +18,7 @@
 #include "app/animate_command.h"
 #include "app/dashboard_command.h"
 #include "app/inspect_commands.h"
+#include "app/scenarios_command.h"
 #include "app/security_command.h"
 #include "config/scenario_loader.h"
 #include "dds/dds_cli.h"
@@ -58,7 +59,67 @@ struct RunOptions {
   int restarts = 3;              ///< DDS: lost participants replaced (docs/faults.md)
   double rejoin_timeout_s = 10.0;
   double checkpoint_interval_s = 1.0;
+  bool quiet = false;              ///< only errors and the paths of the outputs
+  std::vector<std::string> given;  ///< the options on the command line (--domain, ...)
 };
+
+bool Given(const RunOptions& options, const std::string& option) {
+  return std::find(options.given.begin(), options.given.end(), option) != options.given.end();
+}
+
+/// Options that mean nothing for this kind of run are refused (one line, exit 2) rather than
+/// silently ignored: the DDS options without DDS, --jobs without a sweep, --pace and the
+/// checkpoints without co-simulation, the co-simulation scheme's keys with --mode monolithic.
+void RefuseIgnoredOptions(const RunOptions& options, const Scenario& scenario) {
+  const bool monolithic = options.mode == "monolithic";
+  const bool dds = !monolithic && options.transport == "dds";
+  const std::string kind =
+      monolithic ? "--mode monolithic (one solve in this process)" : "--transport inproc";
+  if (monolithic && Given(options, "--transport") && options.transport == "dds") {
+    throw ConfigError(
+        "--transport dds: --mode monolithic is one solve in this process; leave --transport "
+        "away, or use --mode cosim");
+  }
+  if (!dds) {
+    for (const char* option :
+         {"--domain", "--dds-transport", "--run-id", "--join-timeout", "--security",
+          "--discovery-server", "--restarts", "--rejoin-timeout"}) {
+      if (Given(options, option)) {
+        throw ConfigError(
+            fmt::format("{}: a DDS option, but this run is {}: leave it away, or run over DDS "
+                        "(--transport dds, --mode cosim)",
+                        option, kind));
+      }
+    }
+  }
+  if (Given(options, "--jobs") && !scenario.sweep) {
+    throw ConfigError(fmt::format(
+        "--jobs {}: runs the points of a sweep at the same time, and {} is one run, not a "
+        "sweep: leave it away",
+        options.jobs, options.scenario_file));
+  }
+  if (monolithic) {
+    for (const char* option : {"--pace", "--checkpoint-interval"}) {
+      if (Given(options, option)) {
+        throw ConfigError(fmt::format(
+            "{}: co-simulation only; --mode monolithic is one solve: leave it away", option));
+      }
+    }
+    for (const std::string& assignment : options.overrides) {
+      for (const char* key :
+           {"cosim.scheme", "cosim.window", "cosim.tolerance", "cosim.max_iterations",
+            "cosim.extrapolation", "cosim.checkpoint_every"}) {
+        if (assignment.rfind(std::string(key), 0) == 0 &&
+            assignment.find('=') == std::string(key).size()) {
+          throw ConfigError(fmt::format(
+              "--set {}: a key of the co-simulation scheme, and --mode monolithic uses none: "
+              "leave it away, or use --mode cosim",
+              assignment));
+        }
+      }
+    }
+  }
+}
 
 int Run(const RunOptions& options) {
   // Ctrl-C, SIGTERM, SIGHUP: an in-process run stops at its next progress report and ends as an
@@ -72,6 +133,7 @@ int Run(const RunOptions& options) {
         "runs/<scenario>-<time>");
   }
   const Scenario scenario = LoadScenario(options.scenario_file, options.overrides);
+  RefuseIgnoredOptions(options, scenario);
   const std::size_t points = scenario.sweep ? scenario.sweep->values.size() : 1;
   CheckOutputFits(options.out, static_cast<std::int64_t>(points) * (scenario.StepCount() + 1),
                   options.scenario_file);
@@ -88,6 +150,7 @@ int Run(const RunOptions& options) {
   dds_options.pace = options.pace;
   dds_options.restarts = options.restarts;
   dds_options.rejoin_timeout_s = options.rejoin_timeout_s;
+  dds_options.quiet = options.quiet;
   if (!options.run_id.empty()) ValidateRunId(options.run_id);
   dds_options.run_id = options.run_id.empty() ? MakeRunId() : options.run_id;
   // Multi-host options (docs/multihost.md): the four processes need every
@@ -119,6 +182,8 @@ int Run(const RunOptions& options) {
   description.make_plots = !options.no_plots;
   description.build_id = BuildId();
   description.checkpoint_interval_s = options.checkpoint_interval_s;
+  description.paths_only = options.quiet;
+  description.show_progress = !options.quiet;
   const auto make_stepper = [&](const Scenario& point, std::size_t point_index) {
     if (options.mode == "monolithic") return MonolithicStepper(point);
     if (dds) return LocalDdsStepper(point, dds_options, kDefaultGrantLead, point_index);
@@ -179,8 +244,45 @@ std::size_t EditDistance(const std::string& a, const std::string& b) {
   return row[b.size()];
 }
 
-/// The first argument when it is not an option: `help [COMMAND]` prints help (exit 0), an unknown
-/// command is refused naming the valid ones (exit 2). Returns the exit status, or -1 to go on.
+/// "kneecosim security init": the command's words from the program name on.
+std::string CommandPath(const CLI::App* command) {
+  std::string path = command->get_name();
+  for (const CLI::App* parent = command->get_parent(); parent != nullptr;
+       parent = parent->get_parent()) {
+    path = parent->get_name() + " " + path;
+  }
+  return path;
+}
+
+/// "kneecosim security: a command is required: init" for a command that needs one.
+std::string SubcommandList(const CLI::App& command) {
+  std::vector<std::string> names;
+  for (const CLI::App* sub : const_cast<CLI::App&>(command).get_subcommands({})) {
+    names.push_back(sub->get_name());
+  }
+  return fmt::format("{}", fmt::join(names, ", "));
+}
+
+/// The command found by `help WORD...` (`help security init`), or null naming what is unknown.
+CLI::App* FindCommand(CLI::App& app, int argc, char** argv, int first, std::string& unknown) {
+  CLI::App* command = &app;
+  for (int i = first; i < argc; ++i) {
+    CLI::App* found = nullptr;
+    for (CLI::App* sub : command->get_subcommands({})) {
+      if (sub->get_name() == argv[i]) found = sub;
+    }
+    if (found == nullptr) {
+      unknown = argv[i];
+      return command;
+    }
+    command = found;
+  }
+  return command;
+}
+
+/// The first argument when it is not an option: `help [COMMAND...]` prints help (exit 0; an
+/// unknown command exit 2), an unknown command is refused naming the valid ones (exit 2).
+/// Returns the exit status, or -1 to go on.
 int HandleCommandWord(CLI::App& app, int argc, char** argv) {
   std::vector<std::string> names;
   for (const CLI::App* command : app.get_subcommands({})) names.push_back(command->get_name());
@@ -191,19 +293,21 @@ int HandleCommandWord(CLI::App& app, int argc, char** argv) {
   }
   if (argv[1][0] == '-') return -1;
   const std::string word = argv[1];
-  if (std::find(names.begin(), names.end(), word) != names.end()) return -1;
   if (word == "help") {
-    if (argc >= 3) {
-      for (CLI::App* command : app.get_subcommands({})) {
-        if (command->get_name() == argv[2]) {
-          fmt::print("{}", command->help());
-          return 0;
-        }
-      }
+    std::string unknown;
+    CLI::App* command = FindCommand(app, argc, argv, 2, unknown);
+    if (!unknown.empty()) {
+      const std::string path = CommandPath(command);
+      fmt::print(stderr, "kneecosim help: unknown command '{}'; commands of {}: {}\n", unknown,
+                 path, SubcommandList(*command));
+      return 2;
     }
-    fmt::print("{}", app.help());
+    fmt::print("{}", command->get_parent() == nullptr
+                         ? command->help()
+                         : command->help(CommandPath(command->get_parent())));
     return 0;
   }
+  if (std::find(names.begin(), names.end(), word) != names.end()) return -1;
   std::string closest;
   std::size_t best = 3;  // suggest only a near miss
   for (const std::string& name : names) {
@@ -218,6 +322,44 @@ int HandleCommandWord(CLI::App& app, int argc, char** argv) {
   return 2;
 }
 
+/// CLI11's parse errors in the project's form: one line, "what: what is wrong; what is valid".
+std::string DescribeParseError(CLI::App& app, const CLI::ParseError& error) {
+  CLI::App* command = &app;
+  while (!command->get_subcommands().empty()) command = command->get_subcommands().front();
+  const std::string name = CommandPath(command);
+  const std::string text = error.what();
+  if (dynamic_cast<const CLI::RequiredError*>(&error) != nullptr &&
+      text.find("subcommand") != std::string::npos) {
+    return fmt::format("{}: a command is required: {} (kneecosim help {})", name,
+                       SubcommandList(*command), command->get_name());
+  }
+  if (dynamic_cast<const CLI::ExtrasError*>(&error) != nullptr) {
+    const auto colon = text.find(": ");
+    return fmt::format("{}: unexpected argument(s) {}; see kneecosim help{}", name,
+                       colon == std::string::npos ? text : text.substr(colon + 2),
+                       command == &app ? "" : " " + command->get_name());
+  }
+  if (dynamic_cast<const CLI::ArgumentMismatch*>(&error) != nullptr &&
+      text.find("missing") != std::string::npos) {
+    return fmt::format("{}: {}: needs a value (kneecosim help{})", name,
+                       text.substr(0, text.find(": ")),
+                       command == &app ? "" : " " + command->get_name());
+  }
+  return fmt::format("{}: {} (kneecosim help{})", name, DescribeOptionError(error),
+                     command == &app ? "" : " " + command->get_name());
+}
+
+/// The options given on the command line of `command` (long names).
+std::vector<std::string> GivenOptions(const CLI::App& command) {
+  std::vector<std::string> given;
+  for (const CLI::Option* option : command.get_options()) {
+    if (option->count() > 0 && !option->get_lnames().empty()) {
+      given.push_back("--" + option->get_lnames().front());
+    }
+  }
+  return given;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -225,7 +367,8 @@ int main(int argc, char** argv) {
   std::setvbuf(stdout, nullptr, _IOLBF, 0);
   CLI::App app{
       "kneecosim: distributed co-simulation of the knee extension-flexion cycle in "
-      "bicycle riding (left leg, right leg and crank over Fast DDS)"};
+      "bicycle riding (left leg, right leg and crank over Fast DDS)",
+      "kneecosim"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "kneecosim " + BuildId(),
                        "Print the build id (what participants of one run must share) and exit");
@@ -253,14 +396,14 @@ int main(int argc, char** argv) {
   run->add_option("--transport", run_options.transport,
                   "dds: orchestrator, left leg, right leg and crank as four processes over Fast "
                   "DDS (default); inproc: all participants in this process")
-      ->check(CLI::IsMember({"dds", "inproc"}));
+      ->check(OneOf({"dds", "inproc"}));
   run->add_option("--mode", run_options.mode,
                   "cosim: participants coupled every macro step; monolithic: one CVODE solve of "
                   "the whole system (the reference)")
-      ->check(CLI::IsMember({"cosim", "monolithic"}));
+      ->check(OneOf({"cosim", "monolithic"}));
   run->add_option("--domain", run_options.domain, "DDS domain id")->check(WholeNumberIn(0, 232));
   run->add_option("--dds-transport", run_options.dds_transport, kDdsTransportHelp)
-      ->check(CLI::IsMember(DdsTransportChoices()));
+      ->check(OneOf(DdsTransportChoices()));
   run->add_option("--run-id", run_options.run_id, "DDS run id (default: host-pid-time)");
   run->add_option("--join-timeout", run_options.join_timeout_s,
                   "Seconds the orchestrator waits for the three participants")
@@ -269,11 +412,11 @@ int main(int argc, char** argv) {
   run->add_option("--pace", run_options.pace,
                   "At most this many simulated seconds per wall second (1: real time), e.g. to "
                   "watch a run; the bytes do not change. Default: as fast as it goes")
-      ->check(CLI::PositiveNumber);
+      ->check(NumberAbove(0));
   run->add_option("--jobs", run_options.jobs,
                   "Sweep points run at the same time (default: the number of cores, here " +
                       std::to_string(DefaultJobs()) + "); the outputs are the same for every N")
-      ->check(CLI::Range(1, 1024));
+      ->check(WholeNumberIn(1, 1024));
   run->add_option("--security", run_options.security_dir,
                   "DDS Security folder from `kneecosim security init DIR`: every process "
                   "authenticates with its role's certificate; topics access-controlled, encrypted");
@@ -283,6 +426,9 @@ int main(int argc, char** argv) {
                       std::to_string(kAutoDiscoveryServerBasePort) + "+domain");
   AddRestartOptions(*run, run_options.restarts, run_options.rejoin_timeout_s,
                     run_options.checkpoint_interval_s);
+  run->add_flag("--quiet,-q", run_options.quiet,
+                "Print only errors and, at the end, the paths of the outputs (no progress, no "
+                "summary, no participant lines)");
 
   ResumeOptions resume_options;
   CLI::App* resume = app.add_subcommand(
@@ -302,8 +448,11 @@ int main(int argc, char** argv) {
   resume
       ->add_option("--pace", resume_options.pace,
                    "At most this many simulated seconds per wall second")
-      ->check(CLI::PositiveNumber);
+      ->check(NumberAbove(0));
   resume->add_flag("--no-plots", resume_options.no_plots, "Skip the PNG plots");
+  // A resumed run keeps its scenario (the checkpoint's hash): --set is refused with what works.
+  std::vector<std::string> resume_overrides;
+  resume->add_option("--set", resume_overrides)->group("")->allow_extra_args(false);
 
   std::string figures_out;
   double figures_t_end = 10.0, figures_x_max = 10.0;
@@ -311,20 +460,44 @@ int main(int argc, char** argv) {
   CLI::App* figures = app.add_subcommand(
       "figures", "Draw the paper's analytic Figs. 2-4 (kink, soliton, kink-soliton)");
   figures->add_option("--out", figures_out, "Output folder (must not exist)")->required();
-  figures->add_option("--t-end", figures_t_end, "Time span in s")->check(NumberAbove(0));
-  figures->add_option("--x-max", figures_x_max, "Muscle length change span")->check(NumberAbove(0));
+  // Bounded: the grid's t and x must stay finite numbers a plot can draw.
+  figures->add_option("--t-end", figures_t_end, "Time span in s (up to 1e4)")
+      ->check(NumberAbove(0, false, 1e4));
+  figures->add_option("--x-max", figures_x_max, "Muscle length change span (up to 1e4)")
+      ->check(NumberAbove(0, false, 1e4));
   figures->add_option("--points", figures_points, "Grid points per axis")
       ->check(WholeNumberIn(2, 1000));
 
+  std::string scenarios_dir = ShippedScenariosFolder().string();
+  CLI::App* scenarios = app.add_subcommand(
+      "scenarios", "List the shipped scenarios with their descriptions and main keys");
+  scenarios->add_option("dir", scenarios_dir,
+                        "Folder of scenario files (default: the shipped " + scenarios_dir + ")");
+
+  CompareOptions compare_options;
+  std::string compare_a, compare_b, compare_plot;
+  CLI::App* compare = app.add_subcommand(
+      "compare",
+      "The largest difference per column of two runs on the same time grid, and where it "
+      "happens (co-simulation against monolithic, one scheme against another, before and after "
+      "a change)");
+  compare->add_option("run_a", compare_a, "A run folder (its trajectory.csv) or a CSV file")
+      ->required();
+  compare->add_option("run_b", compare_b, "Another run folder or CSV file")->required();
+  compare->add_option("--plot", compare_plot,
+                      "PNG file to write (must not exist): |A - B| of every column over time");
+
+  app.add_subcommand("help", "Print this help, or a command's: kneecosim help COMMAND");
   if (const int status = HandleCommandWord(app, argc, argv); status >= 0) return status;
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {
     if (error.get_exit_code() == 0) return app.exit(error);  // --help, --version
-    fmt::print(stderr, "kneecosim: {} (see kneecosim --help)\n", error.what());
+    fmt::print(stderr, "{}\n", DescribeParseError(app, error));
     return 2;
   }
   run_options.out_given = run_out->count() > 0;
+  run_options.given = GivenOptions(*run);
   try {
     if (security_action) return security_action();
     if (inspect_action) return inspect_action();
@@ -332,13 +505,28 @@ int main(int argc, char** argv) {
     if (dashboard_action) return dashboard_action();
     if (run->parsed()) return Run(run_options);
     if (resume->parsed()) {
+      if (!resume_overrides.empty()) {
+        throw ConfigError(fmt::format(
+            "resume --set {}: a resumed run keeps the scenario it started with (the checkpoint "
+            "is of that scenario); to change a key, start a new run: kneecosim run SCENARIO "
+            "--set {} ({} names its scenario_file and overrides)",
+            resume_overrides.front(), resume_overrides.front(),
+            (resume_options.folder / "run.json").string()));
+      }
       InstallStopSignalHandlers();
       return ResumeRun(resume_options);
+    }
+    if (scenarios->parsed()) return RunScenariosCommand(scenarios_dir);
+    if (compare->parsed()) {
+      compare_options.a = compare_a;
+      compare_options.b = compare_b;
+      compare_options.plot = compare_plot;
+      return RunCompareCommand(compare_options);
     }
     if (figures->parsed()) {
       if (figures_out.empty())
         throw ConfigError("--out \"\": an empty folder name; give a new folder");
-      const fs::path folder = CreateOutputFolder(figures_out, "figures");
+      const fs::path folder = CreateOutputFolder(figures_out, "figures", false);
       const bool plotted = WriteAnalyticFigures(model::TorqueDriveParams{}, folder, figures_t_end,
                                                 figures_x_max, figures_points);
       fmt::print("figures: {}\n", folder.string());

@@ -249,8 +249,11 @@ void ApplySweep(Scenario& scenario, const toml::table& sweep, const std::string&
   }
   result.key = *key;
   const toml::array* values = sweep["values"].as_array();
-  if (values == nullptr || values->empty()) {
+  if (values == nullptr) {
     Fail(source, "sweep.values", "(missing)", "expected a non-empty array of numbers");
+  }
+  if (values->empty()) {
+    Fail(source, "sweep.values", "[]", "an empty sweep; expected a non-empty array of numbers");
   }
   // Every point is validated here, before the first one runs.
   for (const toml::node& node : *values) {
@@ -304,7 +307,10 @@ void ApplyOverride(Scenario& scenario, toml::table& sweep, const std::string& as
   const auto eq = assignment.find('=');
   const auto dot = assignment.find('.');
   if (eq == std::string::npos || dot == std::string::npos || dot > eq) {
-    Fail(where, assignment, "", "expected table.key=value, e.g. model.x=4");
+    throw ConfigError(
+        fmt::format("{}: '{}' is not table.key=value; expected e.g. model.x=4 (every "
+                    "key: docs/running.md)",
+                    where, assignment));
   }
   const std::string table = Trim(assignment.substr(0, dot));
   const std::string name = Trim(assignment.substr(dot + 1, eq - dot - 1));
@@ -548,6 +554,15 @@ bool ScenarioFileSetsNoKey(const std::filesystem::path& file) {
     return !any;
   } catch (const toml::parse_error&) {
     return false;
+  }
+}
+
+std::string ScenarioDescription(const std::filesystem::path& file) {
+  try {
+    const toml::table root = toml::parse_file(file.string());
+    return root["scenario"]["description"].value_or<std::string>("");
+  } catch (const toml::parse_error& error) {
+    throw ConfigError(fmt::format("{}: malformed TOML: {}", file.string(), error.description()));
   }
 }
 

@@ -49,6 +49,10 @@ std::string Sha256OfFile(const std::filesystem::path& file);
 /// True if `file` is valid TOML that sets no key at all (every default applies).
 bool ScenarioFileSetsNoKey(const std::filesystem::path& file);
 
+/// The [scenario] description of `file` ("" if it has none). Throws ConfigError like
+/// LoadScenario for a file that cannot be read or parsed.
+std::string ScenarioDescription(const std::filesystem::path& file);
+
 /// "model.x, model.J, ...": every valid key, for help texts.
 std::string ValidKeysList();
 

@@ -66,6 +66,8 @@ struct DdsOptions {
   std::string discovery_server;
   /// With discovery_server: SUPER_CLIENT (sees every participant, for tools) instead of CLIENT.
   bool discovery_super_client = false;
+  /// `kneecosim run --quiet`: only errors on the output (the orchestrator: and the output paths).
+  bool quiet = false;
 };
 
 /// A Discovery Server address: IPv4 address (resolved) and UDP port.

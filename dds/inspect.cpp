@@ -1025,6 +1025,17 @@ int RunRecord(const DdsOptions& dds, const RecordOptions& options) {
   }
   readers.clear();  // no callback writes after this
   std::lock_guard lock(mutex);
+  if (files.empty()) {
+    // No sample of any run came: the folder this command created stays empty, so it goes (no
+    // half-made record to mistake for one).
+    fs::remove(options.out, error);
+    fmt::print(stderr, "record: no sample of {} came ({}); nothing written, {} not created\n",
+               run_id.empty() ? std::string("any run") : "run " + run_id,
+               stopped_by == "timeout" ? fmt::format("--timeout {} s", options.timeout_s)
+                                       : "stopped by " + stopped_by,
+               options.out.string());
+    return stopped_by == "signal" ? 0 : 1;
+  }
   std::string topics_json;
   for (auto& [name, file] : files) {
     file.stream.close();

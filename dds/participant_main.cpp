@@ -128,7 +128,7 @@ int ParticipantMain(Role role, int argc, char** argv, const ParticipantFactory& 
                  "Join only the run with this id (default: the run of whichever orchestrator "
                  "answers first)");
   app.add_option("--dds-transport", transport, kDdsTransportHelp)
-      ->check(CLI::IsMember(DdsTransportChoices()));
+      ->check(OneOf(DdsTransportChoices()));
   app.add_option("--join-timeout", options.join_timeout_s,
                  "Seconds to wait for an orchestrator to acknowledge, configure and start the run")
       ->check(NumberAbove(0));
@@ -141,6 +141,7 @@ int ParticipantMain(Role role, int argc, char** argv, const ParticipantFactory& 
   // A test hook (tests/secure): another role's certificate, to check that access control
   // refuses a writer on a topic that certificate may not publish.
   app.add_option("--security-identity", options.identity)->group("");
+  app.add_flag("--quiet", options.quiet, "Print only errors (no line when the run is done)");
   try {
     app.parse(argc, argv);
     options.transport = ParseDdsTransport(transport);
@@ -148,8 +149,7 @@ int ParticipantMain(Role role, int argc, char** argv, const ParticipantFactory& 
     ValidateMultihostOptions(options);
     fault = ReadFaultInjection(role);
   } catch (const CLI::ParseError& error) {
-    const int status = app.exit(error);
-    return status == 0 ? 0 : 2;
+    return ReportParseError(app, error, program_dashed);
   } catch (const ConfigError& error) {
     fmt::print(stderr, "{}: {}\n", program_dashed, error.what());
     return 2;
@@ -178,9 +178,11 @@ int ParticipantMain(Role role, int argc, char** argv, const ParticipantFactory& 
     }
     HandlerReset reset{watcher};
     watcher.SetHandler([&node, &program_dashed](int signal) {
-      node.RequestStop(fmt::format("{}: interrupted by {}", program_dashed, strsignal(signal)));
+      node.RequestStop(fmt::format("{}: interrupted by SIG{} ({})", program_dashed,
+                                   sigabbrev_np(signal), strsignal(signal)));
     });
     const ParticipantRunSummary summary = node.Run(with_fault);
+    if (options.quiet) return 0;
     fmt::print("{}: run {} done: {} steps{}{}\n", program_dashed, summary.run_id, summary.steps,
                summary.foreign_samples > 0
                    ? fmt::format(" ({} samples of other runs ignored)", summary.foreign_samples)

@@ -35,9 +35,14 @@ int ExitCode(int status) {
   return 1;
 }
 
+/// How a child ended, as a verb phrase: "exited with status 1", "was killed by SIGKILL".
 std::string DescribeStatus(int status) {
-  if (WIFEXITED(status)) return fmt::format("exit status {}", WEXITSTATUS(status));
-  if (WIFSIGNALED(status)) return fmt::format("killed by {}", strsignal(WTERMSIG(status)));
+  if (WIFEXITED(status)) return fmt::format("exited with status {}", WEXITSTATUS(status));
+  if (WIFSIGNALED(status)) {
+    const char* name = sigabbrev_np(WTERMSIG(status));
+    return name != nullptr ? fmt::format("was killed by SIG{}", name)
+                           : fmt::format("was killed by signal {}", WTERMSIG(status));
+  }
   return "stopped";
 }
 
@@ -129,6 +134,7 @@ std::vector<std::string> ParticipantArguments(Role role, const DdsOptions& optio
                                         fmt::format("{}", options.join_timeout_s + 5.0),
                                         "--step-timeout",
                                         fmt::format("{}", options.step_timeout_s)};
+  if (options.quiet) arguments.push_back("--quiet");
   const std::vector<std::string> multihost = MultihostArguments(options);
   arguments.insert(arguments.end(), multihost.begin(), multihost.end());
   return arguments;
@@ -209,7 +215,7 @@ void ChildProcesses::Reap() {
     if (waitpid(child.pid, &status, WNOHANG) == child.pid) {
       child.status = status;
       if (ExitCode(status) != 0) {
-        fmt::print(stderr, "kneecosim: {} (pid {}) ended with {}\n", child.name, child.pid,
+        fmt::print(stderr, "kneecosim: {} (pid {}) {}\n", child.name, child.pid,
                    DescribeStatus(status));
       }
       if (WIFSIGNALED(status) && !interrupted_ && primary_ && child.pid != *primary_) {
@@ -329,6 +335,7 @@ int LaunchDdsRun(const DdsLaunch& launch) {
     orchestrator.push_back(std::to_string(launch.grant_lead));
   }
   if (launch.no_plots) orchestrator.push_back("--no-plots");
+  if (launch.options.quiet) orchestrator.push_back("--quiet");
   orchestrator.insert(orchestrator.end(),
                       {"--restarts", std::to_string(launch.options.restarts), "--rejoin-timeout",
                        fmt::format("{}", launch.options.rejoin_timeout_s), "--checkpoint-interval",

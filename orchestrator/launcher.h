@@ -62,7 +62,8 @@ class ChildProcesses {
   /// True if SIGINT, SIGTERM or SIGHUP was received during WaitAll.
   bool interrupted() const { return interrupted_; }
 
-  /// How `pid` ended ("exit status 1", "killed by Killed"), or "" if it is running or unknown.
+  /// How `pid` ended ("exited with status 1", "was killed by SIGKILL"), or "" if it is running
+  /// or unknown.
   std::string DescribeExit(pid_t pid) const;
 
  private:

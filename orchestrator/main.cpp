@@ -105,25 +105,31 @@ int Run(Options& options, SignalWatcher& watcher) {
   DdsOrchestrator orchestrator(options.dds, scenario, options.grant_lead);
   HandlerReset reset{watcher};
   watcher.SetHandler([&orchestrator](int signal) {
-    orchestrator.RequestStop(
-        fmt::format("kneecosim-orchestrator: interrupted by {}", strsignal(signal)));
+    orchestrator.RequestStop(fmt::format("kneecosim-orchestrator: interrupted by SIG{} ({})",
+                                         sigabbrev_np(signal), strsignal(signal)));
   });
-  fmt::print(
-      "kneecosim-orchestrator: run {} ({}) on DDS domain {} ({}): waiting for left_leg, "
-      "right_leg, crank\n",
-      options.dds.run_id, scenario.name, options.dds.domain_id, options.transport);
+  const bool say = !options.dds.quiet;
+  if (say) {
+    fmt::print(
+        "kneecosim-orchestrator: run {} ({}) on DDS domain {} ({}): waiting for left_leg, "
+        "right_leg, crank\n",
+        options.dds.run_id, scenario.name, options.dds.domain_id, options.transport);
+  }
   std::fflush(stdout);
   const std::vector<JoinedParticipant> joined = orchestrator.Join(options.resume);
   for (const JoinedParticipant& p : joined) {
+    if (!say) break;
     const std::vector<std::string> addresses = orchestrator.Addresses(p);
     fmt::print("kneecosim-orchestrator: {} joined from {} pid {}{}\n", RoleName(p.role), p.host,
                p.pid, addresses.empty() ? "" : fmt::format(" ({})", fmt::join(addresses, ", ")));
   }
   // Discovery, handshake and matching of every endpoint (docs/multihost.md quotes these).
-  fmt::print(
-      "kneecosim-orchestrator: all joined and matched {:.3f} s after the orchestrator's "
-      "participant was created\n",
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - created).count());
+  if (say) {
+    fmt::print(
+        "kneecosim-orchestrator: all joined and matched {:.3f} s after the orchestrator's "
+        "participant was created\n",
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - created).count());
+  }
   std::fflush(stdout);
 
   const fs::path folder = options.out_created || options.resume
@@ -139,14 +145,17 @@ int Run(Options& options, SignalWatcher& watcher) {
   description.make_plots = !options.no_plots;
   description.build_id = BuildId();
   description.checkpoint_interval_s = options.checkpoint_interval_s;
+  description.paths_only = options.dds.quiet;
+  description.show_progress = say;
   description.dds = {{"domain", options.dds.domain_id},
                      {"dds_transport", options.transport},
                      {"security", options.dds.security_dir},
                      {"discovery_server", options.dds.discovery_server}};
   if (checkpoint) {
     description.resume = &*checkpoint;
-    fmt::print("kneecosim-orchestrator: resuming from step {} (checkpoint of run {}, {})\n",
-               checkpoint->checkpoint.point.step, checkpoint->run_id, checkpoint->written_at);
+    if (say)
+      fmt::print("kneecosim-orchestrator: resuming from step {} (checkpoint of run {}, {})\n",
+                 checkpoint->checkpoint.point.step, checkpoint->run_id, checkpoint->written_at);
   }
   const RecordedRun run = RecordRun(
       description, folder, DdsStepper(orchestrator, joined, options.dds, options.grant_lead));
@@ -179,7 +188,7 @@ int main(int argc, char** argv) {
                  "Seconds without a new trajectory row before the run is aborted")
       ->check(NumberAbove(0));
   app.add_option("--dds-transport", options.transport, kDdsTransportHelp)
-      ->check(CLI::IsMember(DdsTransportChoices()));
+      ->check(OneOf(DdsTransportChoices()));
   app.add_option("--grant-lead", options.grant_lead, "Steps granted ahead of the last complete row")
       ->check(WholeNumberIn(1, 100000));
   app.add_flag("--no-plots", options.no_plots, "Skip the PNG plots");
@@ -200,7 +209,10 @@ int main(int argc, char** argv) {
   app.add_option("--pace", options.dds.pace,
                  "At most this many simulated seconds per wall second (1: real time): the grants "
                  "are paced; the bytes do not change. Default: as fast as it goes")
-      ->check(CLI::PositiveNumber);
+      ->check(NumberAbove(0));
+  app.add_flag(
+      "--quiet", options.dds.quiet,
+      "Print only errors and, at the end, the paths of the outputs (kneecosim run --quiet)");
   AddMultihostOptions(app, options.dds);
   app.add_flag("--start-discovery-server", options.start_discovery_server,
                "Serve as the Discovery Server (in this process) on the --discovery-server "
@@ -208,8 +220,7 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {
-    const int status = app.exit(error);
-    return status == 0 ? 0 : 2;
+    return ReportParseError(app, error, "kneecosim-orchestrator");
   }
   try {
     CleanStaleSharedMemory();  // what killed processes left behind (dds/shm_cleanup.h)

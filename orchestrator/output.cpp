@@ -10,6 +10,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -67,7 +68,28 @@ void CheckOutputFits(const fs::path& requested, std::int64_t rows, const std::st
   while (!where.empty() && !fs::exists(where, error) && where != where.root_path()) {
     where = where.parent_path();
   }
+  const std::string option =
+      requested.empty() ? std::string("runs/") : "--out " + requested.string();
+  if (fs::exists(where, error) && !fs::is_directory(where, error)) {
+    throw ConfigError(
+        fmt::format("{}: {} is a file, not a folder; choose a folder you can write in", option,
+                    where.string()));
+  }
   const fs::space_info space = fs::space(where, error);
+  // A folder of a pseudo file system (/proc, /sys: no capacity at all) or one this user may not
+  // write in: saying it has no free space would send the user the wrong way.
+  if (!error && space.capacity == 0) {
+    throw ConfigError(fmt::format(
+        "{}: cannot create a folder in {}: not writable (a pseudo file system); choose a folder "
+        "you can write in",
+        option, where.string()));
+  }
+  if (::access(where.c_str(), W_OK | X_OK) != 0) {
+    throw ConfigError(
+        fmt::format("{}: cannot create a folder in {}: {}; choose a folder you can "
+                    "write in",
+                    option, where.string(), std::strerror(errno)));
+  }
   if (error) return;  // nothing to compare with: let the run find out
   const double available = static_cast<double>(space.available);
   const std::string estimate =
@@ -85,14 +107,14 @@ void CheckOutputFits(const fs::path& requested, std::int64_t rows, const std::st
   }
 }
 
-fs::path CreateOutputFolder(const fs::path& requested, const std::string& name) {
+fs::path CreateOutputFolder(const fs::path& requested, const std::string& name, bool out_optional) {
   std::error_code error;
   if (!requested.empty()) {
     if (fs::exists(requested)) {
       throw ConfigError(
           fmt::format("--out {}: the folder already exists; kneecosim never writes over "
-                      "an earlier run: choose a new folder or leave --out away",
-                      requested.string()));
+                      "an earlier run: choose a new folder{}",
+                      requested.string(), out_optional ? " or leave --out away" : ""));
     }
     if (requested.has_parent_path()) fs::create_directories(requested.parent_path(), error);
     if (!fs::create_directory(requested, error)) {

@@ -21,8 +21,9 @@ namespace kneecosim {
 
 /// Creates `requested` (which must not exist; ConfigError otherwise), or, if empty, a new
 /// timestamped folder runs/<SafeFolderName(name)>-<UTC time> under the current directory.
+/// `out_optional`: the command has a default folder (the refusal may say to leave --out away).
 std::filesystem::path CreateOutputFolder(const std::filesystem::path& requested,
-                                         const std::string& name);
+                                         const std::string& name, bool out_optional = true);
 
 /// `text` (a scenario name: user text) as one harmless path component: letters, digits, '.',
 /// '_' and '-' kept, anything else '_', no leading '.' or '-' (never "..", never a separator).

@@ -39,8 +39,28 @@ void CheckResumable(const CheckpointFile& checkpoint, const Scenario& scenario,
 
 int ResumeRun(const ResumeOptions& options) {
   const fs::path& folder = options.folder;
-  if (!fs::is_directory(folder)) {
-    throw ConfigError(fmt::format("{}: no such run folder", folder.string()));
+  constexpr const char* kValid =
+      "expected the output folder of a `kneecosim run` that stopped (run.json, "
+      "trajectory.csv.partial and checkpoint in it)";
+  std::error_code error;
+  if (fs::is_regular_file(folder, error)) {
+    throw ConfigError(
+        fmt::format("resume {}: a file, not a run folder; {}{}", folder.string(), kValid,
+                    folder.filename() == "run.json"
+                        ? fmt::format(": kneecosim resume {}", folder.has_parent_path()
+                                                                   ? folder.parent_path().string()
+                                                                   : std::string("."))
+                        : std::string()));
+  }
+  if (!fs::is_directory(folder, error)) {
+    throw ConfigError(fmt::format("resume {}: no such folder; {}", folder.string(), kValid));
+  }
+  if (!fs::exists(folder / "run.json", error) &&
+      !fs::exists(folder / "trajectory.csv.partial", error) &&
+      !fs::exists(folder / kCheckpointFileName, error)) {
+    throw ConfigError(fmt::format(
+        "resume {}: not a run folder (no run.json, trajectory.csv.partial or checkpoint); {}",
+        folder.string(), kValid));
   }
   if (fs::exists(folder / "trajectory.csv")) {
     throw ConfigError(

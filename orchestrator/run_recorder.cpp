@@ -246,7 +246,8 @@ RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
   };
   const StepIo io{sink, progress,
                   description.mode == "cosim" ? on_checkpoint : CheckpointCallback{},
-                  description.resume != nullptr ? &description.resume->checkpoint : nullptr};
+                  description.resume != nullptr ? &description.resume->checkpoint : nullptr,
+                  WaitUntilOrStopped};
   try {
     result.stats = stepper(io, participants, extra);
     progress_line.Finish();
@@ -303,7 +304,12 @@ RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
   }
   WriteRunJson(folder, json);
 
-  if (!description.quiet) {
+  if (!description.quiet && description.paths_only && result.completed) {
+    fmt::print("trajectory: {}\nrun record: {}\n", result.trajectory.string(),
+               (folder / "run.json").string());
+    if (json.contains("plots"))
+      fmt::print("plot:       {}\n", (folder / "trajectory.png").string());
+  } else if (!description.quiet) {
     if (result.completed) {
       PrintSummary(scenario, marks);
       if (result.stats.first_step > 0) {
@@ -323,7 +329,30 @@ RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
     } else {
       fmt::print(stderr, "kneecosim: run aborted: {}\npartial output kept in {}\n", result.error,
                  folder.string());
-      if (written_step >= 0 && fs::exists(folder / kCheckpointFileName)) {
+      if (result.error.find("did not converge in") != std::string::npos) {
+        // The run is deterministic: resumed, the same window fails the same way. What works is
+        // a new run with more iterations (or a looser tolerance), said as a command to copy.
+        const Scenario defaults;
+        std::string command = "kneecosim run " + description.scenario_file.string();
+        for (const std::string& assignment : description.overrides) {
+          if (assignment.rfind("cosim.max_iterations", 0) != 0 &&
+              assignment.rfind("cosim.tolerance", 0) != 0) {
+            command += " --set " + assignment;
+          }
+        }
+        command +=
+            fmt::format(" --set cosim.max_iterations={}",
+                        std::max(2 * scenario.cosim.max_iterations, defaults.cosim.max_iterations));
+        if (scenario.cosim.tolerance < defaults.cosim.tolerance) {
+          command += fmt::format(" --set cosim.tolerance={:g}", defaults.cosim.tolerance);
+        }
+        fmt::print(
+            stderr,
+            "a resumed run would fail at the same window (runs are deterministic); start "
+            "a new one with more iterations{}: {}\n",
+            scenario.cosim.tolerance < defaults.cosim.tolerance ? " and the default tolerance" : "",
+            command);
+      } else if (written_step >= 0 && fs::exists(folder / kCheckpointFileName)) {
         fmt::print(stderr, "go on from step {} with: kneecosim resume {}\n", written_step,
                    folder.string());
       }

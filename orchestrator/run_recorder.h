@@ -26,6 +26,7 @@ struct RunDescription {
   std::string run_id;
   bool make_plots = true;
   bool quiet = false;         ///< no summary on stdout
+  bool paths_only = false;    ///< `run --quiet`: of the summary, only the paths of the outputs
   bool show_progress = true;  ///< the progress line on stderr (on a terminal)
   std::string build_id;       ///< this build's (kept in the checkpoint)
   /// The checkpoint file is rewritten at most this often (s; 0: at every restart point).

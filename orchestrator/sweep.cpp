@@ -81,7 +81,9 @@ bool RunSweep(const RunDescription& description, const fs::path& folder,
     RunDescription& point = point_descriptions[i];
     point.scenario = SweepPoint(description.scenario, i);
     point.quiet = true;
-    point.show_progress = jobs <= 1;  // progress lines of concurrent points would garble
+    point.paths_only = false;
+    // Progress lines of concurrent points would garble.
+    point.show_progress = jobs <= 1 && !description.paths_only;
     point_folders[i] = folder / fmt::format("{}_{}", short_key, fmt::format("{}", sweep.values[i]));
     steppers[i] = make_stepper(point.scenario, i);
   }
@@ -99,7 +101,7 @@ bool RunSweep(const RunDescription& description, const fs::path& folder,
         continue;
       }
       fs::create_directory(point_folders[i]);
-      {
+      if (!description.paths_only) {
         std::lock_guard lock(print_mutex);
         fmt::print("[{}/{}] {} = {} -> {}\n", i + 1, count, sweep.key, sweep.values[i],
                    point_folders[i].string());
@@ -169,11 +171,15 @@ bool RunSweep(const RunDescription& description, const fs::path& folder,
   const ForceVelocityVerdict verdict = CheckForceVelocity(peaks);
   std::ofstream table(folder / "force_velocity.csv");
   table << short_key << ",left_peak_abs_qdot,right_peak_abs_qdot\n";
-  fmt::print("\npeak |q'| per point (rad/s)\n{:>8}  {:>14}  {:>14}\n", short_key, "left knee",
-             "right knee");
+  const bool say = !description.paths_only;
+  if (say) {
+    fmt::print("\npeak |q'| per point (rad/s)\n{:>8}  {:>14}  {:>14}\n", short_key, "left knee",
+               "right knee");
+  }
   for (const PeakVelocity& p : peaks) {
     table << fmt::format("{:.17g},{:.17g},{:.17g}\n", p.value, p.left_peak_qdot, p.right_peak_qdot);
-    fmt::print("{:>8}  {:>14.8f}  {:>14.8f}\n", p.value, p.left_peak_qdot, p.right_peak_qdot);
+    if (say)
+      fmt::print("{:>8}  {:>14.8f}  {:>14.8f}\n", p.value, p.left_peak_qdot, p.right_peak_qdot);
   }
   const double t_end_s = description.scenario.cosim.t_end_s;
   std::string left_claim, right_claim;
@@ -181,7 +187,7 @@ bool RunSweep(const RunDescription& description, const fs::path& folder,
                                            left_no_peak, t_end_s, left_claim);
   const std::string right_line = SayVerdict("right", verdict.right_falls, short_key, sweep.key,
                                             right_no_peak, t_end_s, right_claim);
-  fmt::print("{}\n{}\n", left_line, right_line);
+  if (say) fmt::print("{}\n{}\n", left_line, right_line);
 
   nlohmann::ordered_json json;
   json["sweep"] = sweep.key;

@@ -18,6 +18,20 @@ add_test(NAME cli_inproc
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/cli_test.sh $<TARGET_FILE:kneecosim> ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli_inproc PROPERTIES LABELS integration TIMEOUT 300)
 
+# Every option of every command: NaN, infinities, garbage and out-of-range values refused in one
+# line, exit 2, nothing written; the messages of issue 19 item 2 (tests/integration/options_test.py).
+add_test(NAME options
+  COMMAND ${KNEECOSIM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/integration/options_test.py $<TARGET_FILE_DIR:kneecosim> ${PROJECT_SOURCE_DIR})
+set_tests_properties(options PROPERTIES LABELS integration TIMEOUT 300)
+
+# A stop signal ends a paced run within 1 s at any pace, in process and over DDS (domain 119).
+add_test(NAME pace_stop_inproc
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/pace_stop_test.sh $<TARGET_FILE_DIR:kneecosim> ${PROJECT_SOURCE_DIR} inproc 0)
+set_tests_properties(pace_stop_inproc PROPERTIES LABELS integration TIMEOUT 120)
+add_test(NAME multiprocess.pace_stop_dds
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/pace_stop_test.sh $<TARGET_FILE_DIR:kneecosim> ${PROJECT_SOURCE_DIR} dds 119)
+set_tests_properties(multiprocess.pace_stop_dds PROPERTIES LABELS multiprocess TIMEOUT 180)
+
 # `kneecosim animate`: video length and frame count (ffprobe), bad input.
 add_test(NAME animate
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/animate_test.sh $<TARGET_FILE:kneecosim> ${PROJECT_SOURCE_DIR})

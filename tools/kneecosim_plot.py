@@ -364,6 +364,34 @@ def command_single(args):
     save_png(figure, args.out)
 
 
+COMPARE_COLUMNS = (
+    ("left_q", "left knee q (rad)"), ("left_qdot", "left knee q' (rad/s)"),
+    ("right_q", "right knee q (rad)"), ("right_qdot", "right knee q' (rad/s)"),
+    ("left_torque", "left drive c T (N m)"), ("right_torque", "right drive c_R T (N m)"),
+    ("crank_theta", "crank theta (rad)"), ("crank_omega", "crank omega (rad/s)"),
+)
+
+
+def command_compare(args):
+    """Draws |A - B| of every column of two runs over time (log scale), one panel a column."""
+    a = read_trajectory(args.a)
+    b = read_trajectory(args.b)
+    if len(a["t"]) != len(b["t"]) or not np.array_equal(a["t"], b["t"]):
+        raise InputError(args.b, f"not on the time grid of {args.a}")
+    figure, axes = new_figure(4, 2, height_per_row=2.6)
+    for ax, (column, label) in zip(axes.flat, COMPARE_COLUMNS):
+        difference = np.abs(a[column] - b[column])
+        positive = difference > 0
+        if positive.any():
+            ax.semilogy(a["t"][positive], difference[positive], color="tab:purple",
+                        linewidth=0.8)
+        else:
+            ax.text(0.5, 0.5, "identical", transform=ax.transAxes, ha="center", va="center")
+        label_axes(ax, label, "|A - B|")
+    figure.suptitle(args.title if args.title else "Difference between two runs", y=0.995)
+    save_png(figure, args.out)
+
+
 def command_sweep(args):
     """Overlays the runs of a parameter sweep, one line per run."""
     runs = parse_runs(args.run)
@@ -662,6 +690,16 @@ def build_parser():
                        help="one run: parameter value and its trajectory.csv; repeat per run")
     sweep.add_argument("--title", metavar="TEXT", help="figure title (default: names KEY and the paper figure)")
     sweep.set_defaults(handler=command_sweep)
+
+    compare = commands.add_parser(
+        "compare", help="|A - B| of every column of two runs over time",
+        description="Plot the absolute difference of every column of two trajectory.csv files "
+                    "on the same time grid, one panel per column, on a log scale.")
+    compare.add_argument("--a", required=True, metavar="PATH", help="trajectory.csv of run A")
+    compare.add_argument("--b", required=True, metavar="PATH", help="trajectory.csv of run B")
+    compare.add_argument("--out", required=True, metavar="PNG", help="PNG file to write")
+    compare.add_argument("--title", metavar="TEXT", help="figure title")
+    compare.set_defaults(handler=command_compare)
 
     analytic = commands.add_parser(
         "analytic", help="3D surfaces of the kink, soliton and kink-soliton fields (paper Figs. 2-4)",

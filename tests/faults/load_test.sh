@@ -175,7 +175,7 @@ for ((i = 1; i <= runs; i++)); do
       test "$(restart_entries "$i")" -eq 0
   fi
   # Why a process of the run was lost (a restart nobody asked for, or an abort): the lines that say.
-  grep -E "ended with|Assertion|lost [a-z_]+ \(|replaced by|aborted" "$work/run-$i.log" |
+  grep -E "exited with|was killed by|Assertion|lost [a-z_]+ \(|replaced by|aborted" "$work/run-$i.log" |
     grep -v "^kneecosim-[a-z-]*: run .* aborted by orchestrator" | sed "s/^/run $i: /"
 done
 for k in "${!victim_runs[@]}"; do

@@ -428,7 +428,7 @@ assert len(d.get("restarts", [])) == 2, d.get("restarts")' "$role_name"
       if [[ $transport == inproc ]]; then
         [[ $status -eq 137 ]] || fail "inproc: exit $status, expected 137 (SIGKILL)"
       else
-        grep -q "kneecosim-orchestrator (pid [0-9]*) ended with killed by Killed" "$work/dds.log" ||
+        grep -q "kneecosim-orchestrator (pid [0-9]*) was killed by SIGKILL" "$work/dds.log" ||
           fail "dds: the orchestrator was not killed in its checkpoint"
       fi
       assert_nothing_left 5

@@ -283,4 +283,51 @@ check "too short for a peak: cannot be judged" grep -q "the paper's claim cannot
 for f in fig2_kink_antikink fig3_soliton_antisoliton fig4_kink_soliton; do check "$f.png" test -s "figs/$f.png"; done
 check "run --help explains --set" sh -c "'$bin' run --help | grep -q -- '--set'"
 
+# Issue 19 item 10: `kneecosim scenarios` lists every shipped scenario, its description and keys.
+"$bin" scenarios > scenarios.log
+for file in "$src"/scenarios/*.toml; do
+  check "scenarios lists $(basename "$file")" grep -qx "$(basename "$file")" scenarios.log
+  description=$(sed -n 's/^description = "\(.*\)"$/\1/p' "$file")
+  check "scenarios gives the description of $(basename "$file")" grep -qF -- "$description" scenarios.log
+done
+check "scenarios: the main keys" grep -q "cosim.t_end = 10 s, cosim.step = 0.001 s, cosim.scheme = waveform" scenarios.log
+check "scenarios: the crank of pedaling" grep -q "crank: k = 10, d = 1, I = 10, d_c = 0.1, cosine map, 60 rpm" scenarios.log
+check "scenarios: a sweep's values" grep -q "sweep model.a = 1, 2, 5, 10" scenarios.log
+
+# Item 11: `kneecosim compare`: the largest difference per column, where, exit 0; a plot; runs
+# on different time grids refused in one line.
+"$bin" compare a b > same.log
+check "compare of identical runs" grep -q "identical in every column" same.log
+"$bin" run "$src/scenarios/paper.toml" --mode monolithic --out mono_paper --no-plots > /dev/null
+"$bin" compare a mono_paper --plot diff.png > compare.log
+check "compare: a row per column" test "$(grep -cE '^(left|right|crank)_[a-z]+ +[0-9.e+-]+ +[0-9.]+ ' compare.log)" -eq 8
+check "compare: the largest difference" grep -q "^largest difference: [a-z_]* [0-9.e+-]* at t = " compare.log
+check "compare: the plot" test "$(head -c 8 diff.png | od -An -tx1 | tr -d ' \n')" = 89504e470d0a1a0a
+# The figures printed are those of the CSVs (computed again here, independently).
+expected=$(python3 - a/trajectory.csv mono_paper/trajectory.csv <<'PY'
+import csv, sys
+a = list(csv.DictReader(open(sys.argv[1])))
+b = list(csv.DictReader(open(sys.argv[2])))
+d = [abs(float(x["left_qdot"]) - float(y["left_qdot"])) for x, y in zip(a, b)]
+i = max(range(len(d)), key=d.__getitem__)
+print(f"left_qdot {d[i]:.3e} {float(a[i]['t']):.4f}")
+PY
+)
+check "compare: left_qdot's largest difference and its t ($expected)" sh -c "awk '\$1 == \"left_qdot\" {print \$1, \$2, \$3}' compare.log | grep -qx '$expected'"
+"$bin" run "$src/scenarios/paper.toml" --transport inproc --out coarse --no-plots --set cosim.step=0.002 --set cosim.t_end=1 > /dev/null
+set +e
+"$bin" compare a coarse > grid.log 2> grid.err
+status=$?
+set -e
+check "compare: other time grids exit 2" test $status -eq 2
+check "compare: other time grids, one line" test "$(wc -l < grid.err)" -eq 1
+check "compare: names both grids" grep -q "different time grids (RUN_A .*10001 rows.*RUN_B .*501 rows, t = 0 to 1 s, h = 0.002 s)" grid.err
+
+# Item 12: `run --quiet`: only the paths of the outputs (and errors).
+"$bin" run "$src/scenarios/paper.toml" --transport inproc --out quiet --quiet > quiet.log 2> quiet.err
+check "--quiet: three lines, the paths" test "$(cat quiet.log)" = "$(printf 'trajectory: quiet/trajectory.csv\nrun record: quiet/run.json\nplot:       quiet/trajectory.png')"
+check "--quiet: nothing on stderr" test ! -s quiet.err
+"$bin" run "$src/scenarios/sweep_fig8_a.toml" --transport inproc --out quiet_sweep --quiet --no-plots --set cosim.t_end=0.5 > quiet_sweep.log 2>&1
+check "--quiet sweep: only the sweep record" test "$(cat quiet_sweep.log)" = "sweep record: quiet_sweep/run.json"
+
 check_summary cli

@@ -175,6 +175,18 @@ case $case_name in
       "$work/kneecosim.log" || fail "the reason does not give each role's residual"
     grep -q '"status": "aborted"' "$work/dds/run.json" || fail "run.json does not say aborted"
     ls "$work/dds"/trajectory.csv* >/dev/null 2>&1 || fail "no partial trajectory kept"
+    # The advice is an action that can succeed (issue 19 item 3): not `kneecosim resume` (the
+    # same window would fail again) but a new run, as a command to copy; it converges.
+    ! grep -q "kneecosim resume" "$work/kneecosim.log" ||
+      fail "a convergence failure advises kneecosim resume, which fails the same way"
+    advice=$(grep -o "start a new one with more iterations.*: kneecosim run .*" "$work/kneecosim.log") ||
+      fail "no advice to start a new run"
+    command=${advice#*: kneecosim run }
+    # shellcheck disable=SC2086 # the advised command line, word by word
+    "$bin/kneecosim" run $command --transport inproc --no-plots --set cosim.t_end=0.5 \
+      --out "$work/advised" >"$work/advised.log" 2>&1 ||
+      fail "the advised command failed: kneecosim run $command"
+    echo "ok: the advised command converges: kneecosim run $command"
     ;;
 
   *)

@@ -164,6 +164,11 @@ namespace {
 /// (AUTOMATIC, infinite lease): with a finite lease Fast DDS 2.9 unmatches a writer whose
 /// liveliness it believes lost, and it tracks AUTOMATIC liveliness per kind, not per process,
 /// so a killed right leg made a crank drop its orchestrator's grant writer (seen in CI).
+/// Samples allocated up front per KEEP_ALL endpoint (more are allocated as needed, up to
+/// max_samples): a lockstep run has a few windows in flight at a time.
+constexpr int kAllocatedSamples = 16;
+constexpr auto kHistoryMemoryPolicy = eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;
+
 template <class EntityQos>
 void ApplyEndpointQos(EntityQos& qos, const EndpointQos& endpoint, bool data_sharing) {
   qos.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
@@ -178,8 +183,14 @@ void ApplyEndpointQos(EntityQos& qos, const EndpointQos& endpoint, bool data_sha
     qos.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
     qos.resource_limits().max_samples = 8192;
     qos.resource_limits().max_samples_per_instance = 8192;
-    qos.resource_limits().allocated_samples = 256;
+    qos.resource_limits().allocated_samples = kAllocatedSamples;
   }
+  // Payloads as large as each sample is, allocated when first needed and reused after: the
+  // bounded waveform types are up to 1001 points (80-310 KB serialised), while a window of
+  // 100 steps needs 8-10 KB. Fast DDS's default (PREALLOCATED) reserved the maximum size for
+  // every allocated sample of every writer and reader: 256 x 80 KB = 20 MB per endpoint, some
+  // 30 MiB of each participant's 55 MiB resident (issue 19 item 9).
+  qos.endpoint().history_memory_policy = kHistoryMemoryPolicy;
   if (!data_sharing) qos.data_sharing().off();
 }
 

@@ -42,6 +42,8 @@ kneecosim_multiprocess_test(pedaling_window_250_shm 116 60 compare pedaling shm
 kneecosim_multiprocess_test(pedaling_planar_default 117 60 compare pedaling default
   --set crank.kinematics=planar ${SHORT})
 kneecosim_multiprocess_test(non_convergence 118 60 non_convergence)
+# Peak resident memory of every process of a DDS run under 30 MiB (issue 19 item 9).
+kneecosim_multiprocess_test(memory 120 60 memory)
 # A sweep over DDS with --jobs 2 equals a serial in-process sweep, point by point (domain 230).
 add_test(NAME multiprocess.sweep_jobs
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sweep_jobs_test.sh $<TARGET_FILE:kneecosim> ${PROJECT_SOURCE_DIR} 230)

@@ -189,6 +189,29 @@ case $case_name in
     echo "ok: the advised command converges: kneecosim run $command"
     ;;
 
+  memory)
+    # Each process's peak resident memory (VmHWM) during a DDS run stays under 30 MiB (issue 19
+    # item 9: 55 MiB while every KEEP_ALL endpoint preallocated 256 samples of the largest
+    # waveform). Read after 2 and 6 s of the 10 s ride (paced: 5 s of wall time; the file lags
+    # the participants by up to a second of buffered rows).
+    "$bin/kneecosim" run "$scenarios/pedaling.toml" --domain "$domain" --no-plots --pace 2 \
+      --out "$work/dds" >"$work/kneecosim.log" 2>&1 &
+    run_pid=$!
+    pids+=("$run_pid")
+    wait_for_text "$work/kneecosim.log" "all joined and matched" 30
+    peak() { awk '/VmHWM/ {print int($2 / 1024)}' "/proc/$1/status"; }
+    for rows in 2000 6000; do
+      wait_for_rows "$work/dds/trajectory.csv.partial" "$rows" 30
+      for name in kneecosim-orchestrator kneecosim-left-leg kneecosim-right-leg kneecosim-crank; do
+        pid=$(child_pid "$run_pid" "$name")
+        mib=$(peak "$pid") || fail "$name (pid $pid) ended before its memory was read"
+        echo "measured: $name peak resident $mib MiB after $rows rows"
+        ((mib < 30)) || fail "$name holds $mib MiB at its peak (limit 30 MiB)"
+      done
+    done
+    wait_for "$run_pid" 30 || fail "the run failed: $(tail -3 "$work/kneecosim.log")"
+    ;;
+
   *)
     echo "unknown case $case_name" >&2
     exit 64

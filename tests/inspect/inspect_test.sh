@@ -239,6 +239,12 @@ EOF
     [[ -z $(ls -A "$work/exists") ]] || fail "existing --out: something was written"
     "$inspect" echo kneecosim/grant --run-id 'bad id!' --domain "$domain" >"$work/bad.out" 2>"$work/bad.log"
     [[ $? -eq 2 ]] || fail "bad --run-id: exit status not 2"
+    # No run on the domain: record times out, exit 1, and leaves no folder (issue 19 item 4).
+    "$inspect" record --out "$work/none" --timeout 1 --domain "$domain" >"$work/bad.out" 2>"$work/bad.log"
+    [[ $? -eq 1 ]] || fail "record with no run: exit status not 1"
+    [[ ! -e $work/none ]] || fail "record with no run left the folder $(ls -A "$work/none")"
+    grep -q "record: no sample of any run came (--timeout 1 s); nothing written" "$work/bad.log" ||
+      fail "record with no run: does not say so: $(cat "$work/bad.log")"
     ;;
 
   *)

@@ -62,7 +62,7 @@ bad_case() {  # bad_case NAME EXPECTED_TEXT ARGS...
 bad_case missing_folder "no such folder" nope
 bad_case not_a_run_folder "not a run folder" not_a_run
 bad_case sweep_folder "a sweep folder" sweep_like
-bad_case bad_format "avi not in {mp4,gif}" cosine --format avi
+bad_case bad_format "--format avi: not a choice; expected one of mp4, gif" cosine --format avi
 bad_case format_extension "needs a file name ending in .gif" cosine --format gif --out x.mp4
 bad_case existing_out "exists already" cosine --out cosine.gif
 bad_case no_out_folder "no folder" cosine --out missing/x.mp4

@@ -94,9 +94,9 @@ bad_case bad_jobs "--jobs" "$src/scenarios/sweep_fig8_a.toml" --jobs 0
 
 # Issue 12, item 12: every range has a human bound; --domain abc is not a number; an
 # out-of-range double is not a string; --set is trimmed.
-bad_case domain_word "'abc' is not a whole number; expected a whole number from 0 to 232" "$src/scenarios/paper.toml" --domain abc
-bad_case domain_range "300 is out of range; expected a whole number from 0 to 232" "$src/scenarios/paper.toml" --domain 300
-bad_case join_timeout "expected a number > 0" "$src/scenarios/paper.toml" --join-timeout -1
+bad_case domain_word "--domain abc: not a whole number; expected a whole number from 0 to 232" "$src/scenarios/paper.toml" --domain abc
+bad_case domain_range "--domain 300: out of range; expected a whole number from 0 to 232" "$src/scenarios/paper.toml" --domain 300
+bad_case join_timeout "--join-timeout -1: out of range; expected a finite number > 0" "$src/scenarios/paper.toml" --join-timeout -1
 bad_case huge_double "model.J = 1e400: beyond the range of a double" "$src/scenarios/paper.toml" --set model.J=1e400
 bad_case untrimmed_bad "model.J = 0: expected a number > 0" "$src/scenarios/paper.toml" --set 'model.J = 0'
 for f in err_domain_word err_domain_range err_join_timeout; do

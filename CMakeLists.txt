@@ -56,6 +56,18 @@ option(KNEECOSIM_BUILD_TESTS "Build the test suite" ON)
 
 add_compile_options(-Wall -Wextra)
 
+# Command-line plumbing (parsing options, JSON, printing, serving the dashboard's page) is
+# compiled at -O1 in Release builds: these files are heavy on header-only libraries (CLI11,
+# nlohmann-json, cpp-httplib), and -O1 takes a third less compile time than -O3 (app/main.cpp:
+# 12.6 against 19.1 s of CPU). Nothing that is computed changes: the numerics are in model/,
+# runtime/ and the role folders, compiled as before.
+function(kneecosim_plumbing_sources)
+  if(CMAKE_BUILD_TYPE STREQUAL "Release")
+    set_source_files_properties(${ARGN} DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
+                                PROPERTIES COMPILE_OPTIONS -O1)
+  endif()
+endfunction()
+
 add_subdirectory(model)
 add_subdirectory(runtime)
 add_subdirectory(config)

@@ -1,4 +1,5 @@
 add_executable(kneecosim main.cpp analytic_figures.cpp animate_command.cpp scenarios_command.cpp)
+kneecosim_plumbing_sources(main.cpp animate_command.cpp scenarios_command.cpp dashboard_command.cpp)
 target_compile_definitions(kneecosim PRIVATE KNEECOSIM_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/scenarios")
 # `kneecosim dashboard`: cpp-httplib serves web/ (copied to ${PROJECT_BINARY_DIR}/web).
 add_library(kneecosim_dashboard_command dashboard_command.cpp)

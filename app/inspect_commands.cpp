@@ -82,11 +82,15 @@ void AddInspectCommands(CLI::App& app, std::function<int()>& action) {
   });
 
   CLI::App* echo = app.add_subcommand(
-      "echo", "Print the samples of a kneecosim topic as they arrive, one per line (passive)");
+      "echo",
+      "Print the samples of a kneecosim topic as they arrive, one line per point (a waveform "
+      "sample of a window of 100 steps: 100 lines) (passive)");
   echo->add_option("topic", options->echo.topic, "Topic, e.g. kneecosim/left_leg/state")
       ->required();
   AddCommonOptions(echo, options->common, true);
-  echo->add_option("--count", options->echo.count, "Stop after N samples (default: until Ctrl-C)")
+  echo->add_option("--count", options->echo.count,
+                   "Stop after N samples, each printed as one line per point of its waveform "
+                   "(default: until Ctrl-C)")
       ->check(WholeNumberIn(0));
   echo->add_option("--format", options->echo_format, "text (default), json or csv")
       ->check(OneOf({"text", "json", "csv"}));

@@ -70,6 +70,8 @@ bool Given(const RunOptions& options, const std::string& option) {
 /// Options that mean nothing for this kind of run are refused (one line, exit 2) rather than
 /// silently ignored: the DDS options without DDS, --jobs without a sweep, --pace and the
 /// checkpoints without co-simulation, the co-simulation scheme's keys with --mode monolithic.
+/// --domain and --dds-transport without DDS (harmless, and passed by scripts to every run) are
+/// said once to be ignored.
 void RefuseIgnoredOptions(const RunOptions& options, const Scenario& scenario) {
   const bool monolithic = options.mode == "monolithic";
   const bool dds = !monolithic && options.transport == "dds";
@@ -81,9 +83,18 @@ void RefuseIgnoredOptions(const RunOptions& options, const Scenario& scenario) {
         "away, or use --mode cosim");
   }
   if (!dds) {
-    for (const char* option :
-         {"--domain", "--dds-transport", "--run-id", "--join-timeout", "--security",
-          "--discovery-server", "--restarts", "--rejoin-timeout"}) {
+    // Where the DDS domain and transport are (scripts pass them to every run): said once.
+    std::vector<std::string> ignored;
+    for (const char* option : {"--domain", "--dds-transport"}) {
+      if (Given(options, option)) ignored.push_back(option);
+    }
+    if (!ignored.empty()) {
+      fmt::print(stderr, "kneecosim: note: {} ignored: this run is {}\n", fmt::join(ignored, ", "),
+                 kind);
+    }
+    // Options whose effect the user counts on (security, restarts, ...): refused.
+    for (const char* option : {"--run-id", "--join-timeout", "--security", "--discovery-server",
+                               "--restarts", "--rejoin-timeout"}) {
       if (Given(options, option)) {
         throw ConfigError(
             fmt::format("{}: a DDS option, but this run is {}: leave it away, or run over DDS "

@@ -5,6 +5,7 @@
 #include <toml++/toml.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -488,7 +489,14 @@ std::string ScenarioToJson(const Scenario& scenario) {
     if (key.FullName() == "scenario.description") continue;
     const Value value = key.get(scenario);
     if (const auto* d = std::get_if<double>(&value)) {
-      json[key.table][key.name] = *d;
+      // Counts are written as the whole numbers they are (30, not 30.0).
+      static const std::array<std::string, 4> kWholeKeys = {
+          "cosim.window", "cosim.max_iterations", "cosim.checkpoint_every", "cosim.extrapolation"};
+      if (std::find(kWholeKeys.begin(), kWholeKeys.end(), key.FullName()) != kWholeKeys.end()) {
+        json[key.table][key.name] = static_cast<std::int64_t>(*d);
+      } else {
+        json[key.table][key.name] = *d;
+      }
     } else {
       json[key.table][key.name] = std::get<std::string>(value);
     }

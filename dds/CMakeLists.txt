@@ -22,6 +22,8 @@ target_link_libraries(kneecosim_dds
   PUBLIC kneecosim_runtime
   PRIVATE kneecosim_idl kneecosim_config kneecosim_security fastrtps fastcdr CLI11::CLI11 fmt::fmt)
 target_compile_definitions(kneecosim_dds PRIVATE KNEECOSIM_BUILD_ID="${KNEECOSIM_BUILD_ID}")
+kneecosim_plumbing_sources(participant_main.cpp inspect.cpp dashboard_observer.cpp
+                           ${PROJECT_SOURCE_DIR}/app/inspect_commands.cpp)
 
 # Watching a run from the outside: `kneecosim topics | echo | hz | record` (dds/inspect.h,
 # README.md, "Watching a run"), and their command-line face (app/inspect_commands.h).

@@ -9,6 +9,7 @@ target_link_libraries(kneecosim_security
 
 # The `kneecosim security` subcommand; app/kneecosim links it.
 add_library(kneecosim_security_command ${PROJECT_SOURCE_DIR}/app/security_command.cpp)
+kneecosim_plumbing_sources(${PROJECT_SOURCE_DIR}/app/security_command.cpp)
 target_link_libraries(kneecosim_security_command
   PUBLIC kneecosim_security CLI11::CLI11
   PRIVATE fmt::fmt)

@@ -367,7 +367,8 @@ def command_single(args):
 COMPARE_COLUMNS = (
     ("left_q", "left knee q (rad)"), ("left_qdot", "left knee q' (rad/s)"),
     ("right_q", "right knee q (rad)"), ("right_qdot", "right knee q' (rad/s)"),
-    ("left_torque", "left drive c T (N m)"), ("right_torque", "right drive c_R T (N m)"),
+    ("left_torque", "left drive c T (normalized)"),
+    ("right_torque", "right drive c_R T (normalized)"),
     ("crank_theta", "crank theta (rad)"), ("crank_omega", "crank omega (rad/s)"),
 )
 
@@ -385,8 +386,12 @@ def command_compare(args):
         if positive.any():
             ax.semilogy(a["t"][positive], difference[positive], color="tab:purple",
                         linewidth=0.8)
+            # Sixteen decades under the largest: what double precision can tell apart.
+            largest = difference[positive].max()
+            ax.set_ylim(max(difference[positive].min(), largest * 1e-16) / 2, largest * 2)
         else:
             ax.text(0.5, 0.5, "identical", transform=ax.transAxes, ha="center", va="center")
+            ax.set_yticks([])
         label_axes(ax, label, "|A - B|")
     figure.suptitle(args.title if args.title else "Difference between two runs", y=0.995)
     save_png(figure, args.out)

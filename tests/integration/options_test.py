@@ -216,7 +216,8 @@ with tempfile.TemporaryDirectory() as scratch:
          "--security: a DDS option, but this run is --transport inproc"),
         (["run", paper, "--transport", "inproc", "--restarts", "2"], "--restarts: a DDS option"),
         (["run", paper, "--jobs", "2"], "--jobs 2: runs the points of a sweep"),
-        (["run", paper, "--mode", "monolithic", "--domain", "3"], "--domain: a DDS option"),
+        (["run", paper, "--mode", "monolithic", "--join-timeout", "3"],
+         "--join-timeout: a DDS option"),
         (["run", paper, "--mode", "monolithic", "--set", "cosim.scheme=jacobi"],
          "--set cosim.scheme=jacobi: a key of the co-simulation scheme"),
         (["run", paper, "--mode", "monolithic", "--pace", "1"], "--pace: co-simulation only"),
@@ -234,6 +235,13 @@ with tempfile.TemporaryDirectory() as scratch:
             check(f"{case}: no advice to leave --out away (it is required)",
                   "leave --out away" not in err, repr(err[:300]))
     check("figures --out EXISTING: the folder is untouched", os.listdir(existing) == [])
+
+# --domain and --dds-transport without DDS: said once to be ignored, and the run goes on.
+status, out, err, left = run(kneecosim, ["run", paper, "--mode", "monolithic", "--domain", "3",
+                                         "--no-plots", "--out", "mono"])
+check("--mode monolithic --domain 3: runs", status == 0, f"exit {status}: {err[:300]}")
+check("--mode monolithic --domain 3: says once it is ignored",
+      err.count("kneecosim: note: --domain ignored: this run is --mode monolithic") == 1, err[:300])
 
 # `help`: the program's name in the usage, `help` in the command list, a command's own help.
 status, out, err, _ = run(kneecosim, ["help"])

@@ -112,8 +112,8 @@ Json RunJson(const RunSnapshot& run, const DashboardObserver& observer, bool wit
       {"step_s", run.step_s},
       {"t_s", run.t_s},
       {"t_end_s", run.t_end_s},
-      {"steps_per_s", run.steps_per_s},
-      {"real_time_factor", run.real_time_factor},
+      {"steps_per_s", run.steps_per_s ? Json(*run.steps_per_s) : Json(nullptr)},
+      {"real_time_factor", run.real_time_factor ? Json(*run.real_time_factor) : Json(nullptr)},
       {"iterations_per_window",
        run.iterations_per_window ? Json(*run.iterations_per_window) : Json(nullptr)},
       {"geometry",
@@ -153,6 +153,20 @@ class DashboardServer {
     if (!server_.set_mount_point("/", web_dir.string())) {
       throw ConfigError(fmt::format("--web-dir {}: not a folder", web_dir.string()));
     }
+    // The dashboard only reads: any other method gets 405 at once, before cpp-httplib would
+    // wait for a request body (a POST without Content-Length got no answer at all), and the
+    // connection is closed so that an unread body is never taken for the next request.
+    server_.set_pre_routing_handler([](const httplib::Request& req, httplib::Response& res) {
+      if (req.method == "GET" || req.method == "HEAD")
+        return httplib::Server::HandlerResponse::Unhandled;
+      res.status = 405;
+      res.set_header("Allow", "GET, HEAD");
+      res.set_header("Connection", "close");
+      res.set_content(
+          fmt::format("{} is not allowed: the dashboard is read-only (GET, HEAD)\n", req.method),
+          "text/plain");
+      return httplib::Server::HandlerResponse::Handled;
+    });
     server_.Get("/", [](const httplib::Request&, httplib::Response& res) {
       res.set_redirect("/dashboard.html");
     });

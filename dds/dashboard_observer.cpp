@@ -159,6 +159,22 @@ struct RunState {
   std::optional<std::pair<Clock::time_point, std::int64_t>> first_arrival, last_arrival;
 };
 
+/// The start time (microseconds since the epoch) in a run id made by MakeRunId
+/// (<host>-<pid>-<hex>), or nullopt for any other id. Only a plausible time counts (2001-2100).
+std::optional<std::int64_t> StartFromRunId(const std::string& run_id) {
+  const auto dash = run_id.rfind('-');
+  if (dash == std::string::npos || dash + 1 >= run_id.size()) return std::nullopt;
+  const std::string hex = run_id.substr(dash + 1);
+  if (hex.size() < 11 || hex.size() > 14 ||
+      hex.find_first_not_of("0123456789abcdef") != std::string::npos) {
+    return std::nullopt;
+  }
+  const std::int64_t micros = std::stoll(hex, nullptr, 16);
+  constexpr std::int64_t k2001 = 978'307'200'000'000, k2100 = 4'102'444'800'000'000;
+  if (micros < k2001 || micros > k2100) return std::nullopt;
+  return micros;
+}
+
 /// Reads the scenario's name, step, end time and leg geometry from its canonical JSON
 /// (config/scenario_loader.h, ScenarioToJson); what is missing keeps its default.
 void ReadScenario(const std::string& json_text, RunState& run) {
@@ -233,8 +249,18 @@ class DashboardObserver::Impl {
     std::lock_guard lock(mutex_);
     std::vector<const RunState*> ordered;
     for (const auto& [id, run] : runs_) ordered.push_back(&run);
-    std::sort(ordered.begin(), ordered.end(),
-              [](const RunState* a, const RunState* b) { return a->first_seen < b->first_seen; });
+    // Oldest first, by when each run started: a dashboard started late sees every run at the
+    // same moment, so the time a run was first seen says nothing then. A run id of MakeRunId
+    // (<host>-<pid>-<start, microseconds since the epoch, hex>) carries its start; any other run
+    // counts as started when first seen.
+    const auto started = [&](const RunState* run) {
+      if (const std::optional<std::int64_t> micros = StartFromRunId(run->run_id)) return *micros;
+      const auto seen = std::chrono::system_clock::now() - (Clock::now() - run->first_seen);
+      return static_cast<std::int64_t>(
+          std::chrono::duration_cast<std::chrono::microseconds>(seen.time_since_epoch()).count());
+    };
+    std::stable_sort(ordered.begin(), ordered.end(),
+                     [&](const RunState* a, const RunState* b) { return started(a) < started(b); });
     std::vector<RunSnapshot> out;
     for (const RunState* run : ordered) out.push_back(Snapshot(*run));
     return out;
@@ -573,7 +599,10 @@ class DashboardObserver::Impl {
       from = run.first_arrival;
       to = run.last_arrival;
     }
-    if (from && to && to->first > from->first) {
+    const bool over = s.status != "stepping" && s.status != "joining" && s.status != "configured";
+    const bool enough_seen = !over || run.step_count <= 0 ||
+                             (from && to && 10 * (to->second - from->second) >= run.step_count);
+    if (from && to && to->first > from->first && to->second > from->second && enough_seen) {
       s.steps_per_s = static_cast<double>(to->second - from->second) /
                       std::chrono::duration<double>(to->first - from->first).count();
       s.real_time_factor = s.steps_per_s * run.step_s;

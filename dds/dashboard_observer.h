@@ -60,8 +60,11 @@ struct RunSnapshot {
   double step_s = 0;            ///< macro step h
   double t_s = 0;               ///< simulated time of `step`
   double t_end_s = 0;
-  double steps_per_s = 0;       ///< complete rows per wall second (last ~2 s; whole run once done)
-  double real_time_factor = 0;  ///< simulated seconds per wall second
+  /// Complete rows per wall second (last ~2 s; the whole time seen once done); unset when not
+  /// measured: fewer than two batches of rows seen, or (once over) less than a tenth of the run
+  /// (a dashboard started near its end must not report 0 steps/s).
+  std::optional<double> steps_per_s;
+  std::optional<double> real_time_factor;  ///< simulated seconds per wall second
   /// Waveform iterations per window; empty while the wire does not carry it (shown "n/a").
   std::optional<double> iterations_per_window;
   LegGeometry geometry;

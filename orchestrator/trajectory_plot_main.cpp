@@ -102,7 +102,8 @@ int main(int argc, char** argv) {
     const auto [low, high] = std::minmax_element(y.begin(), y.end());
     const double margin = std::max((*high - *low) * 0.05, 1e-9);
     pladv(0);
-    plvpor(0.15, 0.95, 0.17, 0.80);
+    // The first row leaves room above its panel titles for the figure's title.
+    plvpor(0.15, 0.95, 0.17, first || &panel == &panels[1] ? 0.70 : 0.80);
     plwind(t.front(), t.back(), *low - margin, *high + margin);
     plcol0(5);
     plbox("g", 0, 0, "g", 0, 0);
@@ -110,7 +111,7 @@ int main(int argc, char** argv) {
     plbox("bcnst", 0, 0, "bcnstv", 0, 0);
     pllab("t (s)", panel.y_label, panel.title);
     if (first)
-      plmtex("t", 3.4, 0.0, 0.0, title.c_str());  // above the first panel (a subpage clips)
+      plmtex("t", 5.2, 0.0, 0.0, title.c_str());  // above the first panel (a subpage clips)
     first = false;
     plcol0(panel.colour);
     plwidth(1.2);

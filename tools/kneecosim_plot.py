@@ -326,8 +326,9 @@ def new_figure(rows, columns, width_per_column=6.0, height_per_row=3.6, legend_w
     width = width_per_column * columns + legend_width
     height = height_per_row * rows
     figure = Figure(figsize=(width, height))
+    # 1.0 in on top: the figure's title clear of the first row's panel titles.
     figure.subplots_adjust(left=0.85 / width, right=1.0 - (0.2 + legend_width) / width,
-                           bottom=0.6 / height, top=1.0 - 0.75 / height,
+                           bottom=0.6 / height, top=1.0 - 1.0 / height,
                            wspace=0.9 / width_per_column, hspace=0.75 / height_per_row)
     axes = figure.subplots(rows, columns, sharex=True, squeeze=False)
     for ax in axes.flat:
@@ -397,6 +398,10 @@ def command_compare(args):
     save_png(figure, args.out)
 
 
+# The swept keys' units in the legend: x in cm (SPEC 1); J, a, b in the paper's normalized units.
+SWEEP_UNITS = {"x": " cm", "J": " (normalized)", "a": " (normalized)", "b": " (normalized)"}
+
+
 def command_sweep(args):
     """Overlays the runs of a parameter sweep, one line per run."""
     runs = parse_runs(args.run)
@@ -410,7 +415,7 @@ def command_sweep(args):
     for shade, (value, data) in zip(shades, loaded):
         for ax, (column, _, _) in zip(axes.flat, panels):
             ax.plot(data["t"], data[column], color=colormap(shade), linewidth=1.1,
-                    label=f"{args.key} = {value}")
+                    label=f"{args.key} = {value}{SWEEP_UNITS.get(args.key, '')}")
     for ax, (_, title, ylabel) in zip(axes.flat, panels):
         label_axes(ax, title, ylabel)
     # One legend for the whole figure, beside the top-right panel.
@@ -432,7 +437,7 @@ def surface_figure(t, x, field, title, left_title, right_title):
                         rcount=min(SURFACE_T, len(t)), ccount=min(SURFACE_X, len(x)),
                         linewidth=0, antialiased=True)
         ax.set_xlabel(TIME_LABEL)
-        ax.set_ylabel("x")
+        ax.set_ylabel("x (cm)")
         ax.set_zlabel("u")
         ax.set_title(subtitle)
         ax.view_init(elev=28, azim=-60)
@@ -519,36 +524,49 @@ def rotate(vector, angle):
     return np.array([c * vector[0] - s * vector[1], s * vector[0] + c * vector[1]])
 
 
-SCHEMATIC_HIP_X = {"left": -0.85, "right": 0.35}  # cosine map: the legs side by side
+def planar_reference_angle(crank, phase):
+    """The knee flexion (pi - gamma) of the planar two-link leg whose foot is on the pedal."""
+    pedal = crank["radius"] * np.array([np.cos(phase), np.sin(phase)])
+    d2 = float(np.sum((pedal - np.array([crank["hip_x"], crank["hip_y"]])) ** 2))
+    thigh, shank = crank["thigh"], crank["shank"]
+    return np.pi - np.arccos(np.clip((thigh ** 2 + shank ** 2 - d2) / (2 * thigh * shank), -1, 1))
+
+
+def drawn_flexion(crank, side, theta, q):
+    """The knee flexion drawn for knee angle q on the planar leg geometry.
+
+    planar: q itself.  cosine: the map has no geometry of its own, so the leg is drawn on the
+    planar one (the run's crank.radius, thigh, shank, hip_x, hip_y) at the pedal's angle plus
+    the knee's lag behind what the cosine map asks, q - q_ref: the feet are on the pedals when
+    the knee follows its pedal, and off them by as much as it does not.
+    """
+    if crank["kinematics"] == "planar":
+        return q
+    phase = theta if side == "left" else theta + np.pi
+    return planar_reference_angle(crank, phase) + (q - reference_angle(crank, side, theta))
 
 
 def leg_points(crank, side, theta, q):
-    """Hip, knee and foot ((x, y), m) of one leg with knee flexion q, and its pedal.
+    """Hip, knee and foot ((x, y), m) of one leg with knee angle q, and its pedal.
 
     Crank centre at the origin, x forward, y up; the leg's pedal is at phase
-    theta (left) or theta + pi (right).  planar: the thigh points where the
-    two-link leg reaching the pedal puts it (law of cosines, knee forward of the
-    hip-pedal line); the shank leaves the knee at the knee's own angle q
-    (flexion pi - gamma, gamma the interior angle), so the foot sits off the
-    pedal by the cleat's give.  cosine: a schematic (the map has no geometry):
-    the legs side by side, each thigh 60 degrees below horizontal, the shank
-    flexed by q.
+    theta (left) or theta + pi (right).  Both maps are drawn on the run's planar
+    leg geometry: the thigh points where the two-link leg reaching the pedal
+    puts it (law of cosines, knee forward of the hip-pedal line); the shank
+    leaves the knee at the drawn flexion (drawn_flexion), so the foot sits off
+    the pedal by the cleat's give.
     """
     phase = theta if side == "left" else theta + np.pi
     pedal = crank["radius"] * np.array([np.cos(phase), np.sin(phase)])
     thigh, shank = crank["thigh"], crank["shank"]
-    if crank["kinematics"] == "planar":
-        hip = np.array([crank["hip_x"], crank["hip_y"]])
-        to_pedal = pedal - hip
-        distance = float(np.hypot(*to_pedal))
-        cos_hip = np.clip((thigh ** 2 + distance ** 2 - shank ** 2) / (2 * thigh * distance), -1, 1)
-        thigh_direction = rotate(to_pedal / distance, np.arccos(cos_hip))  # knee forward (+x)
-    else:
-        hip = np.array([SCHEMATIC_HIP_X[side], crank["hip_y"]])
-        thigh_direction = np.array([np.cos(np.radians(-60.0)), np.sin(np.radians(-60.0))])
+    hip = np.array([crank["hip_x"], crank["hip_y"]])
+    to_pedal = pedal - hip
+    distance = float(np.hypot(*to_pedal))
+    cos_hip = np.clip((thigh ** 2 + distance ** 2 - shank ** 2) / (2 * thigh * distance), -1, 1)
+    thigh_direction = rotate(to_pedal / distance, np.arccos(cos_hip))  # knee forward (+x)
     knee = hip + thigh * thigh_direction
-    # Straight leg (q = 0): the shank goes on along the thigh; flexion turns it back (clockwise).
-    foot = knee + shank * rotate(thigh_direction, -q)
+    # Straight leg (flexion 0): the shank goes on along the thigh; flexion turns it back.
+    foot = knee + shank * rotate(thigh_direction, -drawn_flexion(crank, side, theta, q))
     return hip, knee, foot, pedal
 
 
@@ -557,10 +575,7 @@ def reference_angle(crank, side, theta):
     phase = theta if side == "left" else theta + np.pi
     if crank["kinematics"] != "planar":
         return crank["q0"] + crank["amplitude"] * np.cos(phase)
-    pedal = crank["radius"] * np.array([np.cos(phase), np.sin(phase)])
-    d2 = float(np.sum((pedal - np.array([crank["hip_x"], crank["hip_y"]])) ** 2))
-    thigh, shank = crank["thigh"], crank["shank"]
-    return np.pi - np.arccos(np.clip((thigh ** 2 + shank ** 2 - d2) / (2 * thigh * shank), -1, 1))
+    return planar_reference_angle(crank, phase)
 
 
 def command_animate(args):
@@ -584,33 +599,35 @@ def command_animate(args):
 
     planar = crank["kinematics"] == "planar"
     figure = Figure(figsize=ANIMATION_SIZE_IN[fmt], dpi=ANIMATION_DPI)
-    figure.subplots_adjust(left=0.01, right=0.99, bottom=0.01, top=0.92)
+    # The text block on the left, the drawing on the right, the legend under both: nothing
+    # overlaps at 480x360 (gif) or 640x480 (mp4).
+    figure.subplots_adjust(left=0.40, right=0.99, bottom=0.17, top=0.91)
     ax = figure.add_subplot(1, 1, 1)
     ax.set_aspect("equal")
     ax.set_axis_off()
     reach = crank["thigh"] + crank["shank"]
-    if planar:
-        ax.set_xlim(crank["hip_x"] - 0.45 * reach, crank["hip_x"] + 1.2 * reach)
-        ax.set_ylim(-crank["radius"] - 0.35 * reach, crank["hip_y"] + 0.3 * reach)
-    else:
-        ax.set_xlim(SCHEMATIC_HIP_X["left"] - 0.35 * reach, SCHEMATIC_HIP_X["right"] + 0.75 * reach)
-        ax.set_ylim(crank["hip_y"] - 1.15 * reach, crank["hip_y"] + 0.3 * reach)
+    ax.set_xlim(crank["hip_x"] - 0.3 * reach, max(crank["hip_x"] + 1.05 * reach,
+                                                   crank["radius"] * 1.3))
+    ax.set_ylim(-crank["radius"] - 0.2 * reach, crank["hip_y"] + 0.15 * reach)
     figure.suptitle(f"{name}: " + ("planar two-link legs on the crank" if planar else
-                                   "cosine pedal map (schematic, not to scale)"),
+                                   "cosine pedal map, drawn on the planar leg"),
                     fontsize="medium")
     ax.add_patch(matplotlib.patches.Circle((0, 0), crank["radius"], fill=False, color="0.5"))
     crank_arm, = ax.plot([], [], color="0.2", linewidth=3, solid_capstyle="round")
+    ax.plot([crank["hip_x"]], [crank["hip_y"]], "s", color="0.3", markersize=7)  # the saddle
     legs, ghosts, cleats = {}, {}, {}
     for side, colour in LEG_COLOURS.items():
         # The leg the pedal asks for (q_ref), thin, behind the leg as it is (q).
         ghosts[side], = ax.plot([], [], "-", color=colour, alpha=0.35, linewidth=1.5,
-                                label=None if side == "right" else "asked by the pedal")
+                                label=f"{side}: asked by its pedal")
         legs[side], = ax.plot([], [], "o-", color=colour, linewidth=3, markersize=5,
-                              label=f"{side} knee")
+                              label=f"{side} leg")
         cleats[side], = ax.plot([], [], ":", color=colour, linewidth=1.5)
-    ax.legend(loc="upper right", fontsize="small", frameon=False)
-    text = ax.text(0.01, 0.99, "", transform=ax.transAxes, fontsize="small", family="monospace",
-                   verticalalignment="top")
+    handles = [legs["left"], legs["right"], ghosts["left"], ghosts["right"]]
+    figure.legend(handles=handles, loc="lower center", ncol=2, fontsize="x-small",
+                  frameon=False, bbox_to_anchor=(0.5, 0.0))
+    text = figure.text(0.02, 0.86, "", fontsize="x-small", family="monospace",
+                       verticalalignment="top")
 
     def draw(frame):
         row = rows[frame]
@@ -620,17 +637,19 @@ def command_animate(args):
         for side in LEG_COLOURS:
             hip, knee, foot, pedal = leg_points(crank, side, theta, knees[side])
             legs[side].set_data([hip[0], knee[0], foot[0]], [hip[1], knee[1], foot[1]])
-            if planar:  # the foot's offset from its pedal: the cleat's give
-                cleats[side].set_data([foot[0], pedal[0]], [foot[1], pedal[1]])
+            # The foot's offset from its pedal: the cleat's give.
+            cleats[side].set_data([foot[0], pedal[0]], [foot[1], pedal[1]])
             hip, knee, foot, _ = leg_points(crank, side, theta, reference_angle(crank, side, theta))
             ghosts[side].set_data([hip[0], knee[0], foot[0]], [hip[1], knee[1], foot[1]])
             pedals.append(pedal)
         crank_arm.set_data([pedals[0][0], pedals[1][0]], [pedals[0][1], pedals[1][1]])
-        text.set_text(f"t = {frame / fps:5.2f} s\n"
-                      f"left knee  q = {knees['left']:+.3f} rad ({np.degrees(knees['left']):+6.1f} deg)\n"
-                      f"right knee q = {knees['right']:+.3f} rad ({np.degrees(knees['right']):+6.1f} deg)\n"
-                      f"crank theta = {np.degrees(theta) % 360:5.1f} deg "
-                      f"({data['crank_omega'][row] * 60 / (2 * np.pi):5.1f} rpm)")
+        text.set_text(f"t = {frame / fps:5.2f} s\n\n"
+                      f"left knee\n q = {knees['left']:+.3f} rad\n"
+                      f"     ({np.degrees(knees['left']):+6.1f} deg)\n\n"
+                      f"right knee\n q = {knees['right']:+.3f} rad\n"
+                      f"     ({np.degrees(knees['right']):+6.1f} deg)\n\n"
+                      f"crank\n theta = {np.degrees(theta) % 360:5.1f} deg\n"
+                      f" {data['crank_omega'][row] * 60 / (2 * np.pi):5.1f} rpm")
 
     folder = os.path.dirname(os.path.abspath(args.out))
     if not os.path.isdir(folder):

@@ -49,7 +49,12 @@ function renderRuns() {
   const all = [...runs.values()].filter((r) => r.snapshot);
   document.getElementById("no-runs").hidden = all.length > 0;
   if (document.getElementById("follow").checked && all.length > 0) {
-    selected = all[all.length - 1].snapshot.run_id;
+    // The newest run still going on (the server lists runs in the order it first saw them),
+    // else the newest: a dashboard started late sees every run at once.
+    const going = ["stepping", "joining", "configured"];
+    const active = all.filter((r) => going.includes(r.snapshot.status));
+    const pool = active.length > 0 ? active : all;
+    selected = pool[pool.length - 1].snapshot.run_id;
   }
   for (const {snapshot: s} of all) {
     const tr = document.createElement("tr");
@@ -227,13 +232,19 @@ function drawFigure(s) {
     dot(knee, leg.color, 5);
     dot(foot, leg.color, 4);
     dot(leg.pedal, "#333", 4);
-    label(knee, `${leg.name} knee q = ${leg.q.toFixed(3)}`, 8, leg.name === "left" ? 4 : -8);
   }
   dot(hip, "#333", 6);
   label(hip, "hip", -30, -6);
   label(pedalLeft, "pedal", 8, 14);
-  label(centre, `crank θ = ${(theta % (2 * Math.PI)).toFixed(2)}`, 10, 20);
-  label([x0 + 0.02, y1 - 0.03], `t = ${t.toFixed(3)} s`, 0, 0);
+  // The numbers in a block of their own, top left: beside the knees they overlap whenever the
+  // two knees come close (the planar map, every half turn).
+  const block = [
+    `t = ${t.toFixed(3)} s`,
+    `left knee q = ${Number.isFinite(lq) ? lq.toFixed(3) : "–"} rad`,
+    `right knee q = ${Number.isFinite(rq) ? rq.toFixed(3) : "–"} rad`,
+    `crank θ = ${(((theta % (2 * Math.PI)) + 2 * Math.PI) % (2 * Math.PI)).toFixed(2)} rad`,
+  ];
+  block.forEach((text, i) => label([x0 + 0.02, y1 - 0.03], text, 0, 15 * i));
 }
 
 // ---- plots (uPlot)
@@ -263,7 +274,7 @@ function makePlots() {
     {label: "right q'", stroke: "#e66100", width: 1.5},
   ]), [[], [], []], document.getElementById("plot-qdot"));
   plots.omega = new uPlot(common("crank angular velocity ω", "rad/s", [
-    {label: "crank ω", stroke: "#26a269", width: 1.5},
+    {label: "crank ω (rad/s)", stroke: "#26a269", width: 1.5},
   ]), [[], []], document.getElementById("plot-omega"));
 }
 

@@ -15,3 +15,4 @@ endfunction()
 
 kneecosim_dashboard_test(browser 225 240 browser browser)
 kneecosim_dashboard_test(bad_input 226 60 multiprocess bad_input)
+kneecosim_dashboard_test(late 227 90 multiprocess late)

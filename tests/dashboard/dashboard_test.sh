@@ -15,6 +15,11 @@
 #   bad_input  a bad --port, a port in use, a bad --bind, an address not of this host, a bad
 #              --plot-every: exit 2, one line naming the option; the running dashboard answers
 #              GET, refuses POST, and exits 0 on SIGTERM
+#   late       two paced runs, the second started while the first steps, and only then the
+#              dashboard (issue 19 item 6): it lists both, oldest first (the newest is the one the
+#              page follows), each with its participants; once both are done, each one's steps/s
+#              is within 30 % of its run.json (or not measured: null, never 0), and so is the
+#              real-time factor
 # Every child is killed by the EXIT trap; every wait is bounded.
 set -uo pipefail
 here=$(dirname "$(realpath "${BASH_SOURCE[0]}")")
@@ -147,6 +152,69 @@ EOF
     echo "screenshot: $screenshot"
     stop_dashboard
     ;;
+  late)
+    start_work
+    # Run A: pedaling, 10 s at pace 2 (5 s of wall time); run B: the paper scenario, started
+    # once A steps; the dashboard once B steps too.
+    "$bin/kneecosim" run "$scenarios/pedaling.toml" --domain "$domain" --no-plots --pace 2 \
+      --out "$work/a" >"$work/a.log" 2>&1 &
+    a_pid=$!
+    pids+=("$a_pid")
+    wait_for_text "$work/a.log" "all joined and matched" 30
+    wait_for_rows "$work/a/trajectory.csv.partial" 1000 30
+    "$bin/kneecosim" run "$scenarios/paper.toml" --domain "$domain" --no-plots --pace 2 \
+      --out "$work/b" >"$work/b.log" 2>&1 &
+    b_pid=$!
+    pids+=("$b_pid")
+    wait_for_text "$work/b.log" "all joined and matched" 30
+    a_id=$(sed -n 's/^kneecosim-orchestrator: run \([^ ]*\) .*/\1/p' "$work/a.log")
+    b_id=$(sed -n 's/^kneecosim-orchestrator: run \([^ ]*\) .*/\1/p' "$work/b.log")
+    start_dashboard
+    # Both listed and stepping, oldest first, each with its three participants.
+    deadline=$((SECONDS + 20))
+    until order=$(curl -s --max-time 5 "${url}api/runs" | python3 -c '
+import json, sys
+runs = json.load(sys.stdin)
+print(" ".join(r["run_id"] for r in runs if r["status"] == "stepping" and len(r["participants"]) == 3))
+') && [[ $order == "$a_id $b_id" ]]; do
+      ((SECONDS >= deadline)) && fail "the late dashboard lists '$order', expected '$a_id $b_id' stepping"
+      sleep 0.2
+    done
+    echo "ok: a late dashboard lists both runs stepping, oldest first: $order"
+    wait_for "$a_pid" 30 || fail "run A failed: $(tail -3 "$work/a.log")"
+    wait_for "$b_pid" 30 || fail "run B failed: $(tail -3 "$work/b.log")"
+    cat >"$work/rates.py" <<'EOF'
+import json, sys
+runs = {r["run_id"]: r for r in json.load(open(sys.argv[1]))}
+failures = []
+for path in sys.argv[2:]:
+    record = json.load(open(path))
+    page = runs.get(record["run_id"])
+    if page is None or page["status"] != "done":
+        failures.append(f"{record['run_id']}: not done on the dashboard yet")
+        continue
+    rate, truth = page["steps_per_s"], record["steps_per_second"]
+    if rate is not None and not abs(rate - truth) <= 0.3 * truth:
+        failures.append(f"{record['run_id']}: {rate} steps/s on the dashboard, {truth} in run.json")
+    factor = page["real_time_factor"]
+    if (rate is None) != (factor is None) or (
+            factor is not None and not abs(factor - truth / 1000) <= 0.3 * truth / 1000):
+        failures.append(f"{record['run_id']}: real-time factor {factor}, run.json {truth / 1000}")
+    print(f"{record['run_id']}: dashboard {rate} steps/s, run.json {truth:.0f}")
+if failures:
+    print("\n".join(failures))
+    sys.exit(1)
+EOF
+    deadline=$((SECONDS + 20))
+    until curl -s --max-time 5 "${url}api/runs" >"$work/runs.json" &&
+      python3 "$work/rates.py" "$work/runs.json" "$work/a/run.json" "$work/b/run.json" \
+        >"$work/rates.log" 2>&1; do
+      ((SECONDS >= deadline)) && fail "after both runs: $(cat "$work/rates.log")"
+      sleep 0.2
+    done
+    cat "$work/rates.log"
+    stop_dashboard
+    ;;
   bad_input)
     start_work
     expect_bad_input "--port 70000" --port 70000
@@ -164,9 +232,19 @@ EOF
     # The first dashboard still serves, GET only.
     [[ $(curl -s -o /dev/null -w '%{http_code}' --max-time 10 "${url}api/runs") == 200 ]] ||
       fail "GET /api/runs of the running dashboard failed"
-    code=$(curl -s -o /dev/null -w '%{http_code}' --max-time 10 -X POST "${url}api/runs")
-    [[ $code == 4* ]] || fail "POST /api/runs answered $code, expected 4xx"
-    echo "ok: the running dashboard answers GET /api/runs 200, POST $code"
+    # Every other method: 405 at once, with or without a body (issue 19 item 6: a POST without
+    # one got no answer at all).
+    for request in "-X POST" "-d x=1" "-X PUT" "-X DELETE" "-X PATCH"; do
+      # shellcheck disable=SC2086 # the method's curl arguments
+      code=$(curl -s -o /dev/null -w '%{http_code}' --max-time 5 $request "${url}api/runs")
+      [[ $code == 405 ]] || fail "curl $request /api/runs answered $code, expected 405"
+    done
+    allow=$(curl -s -D - -o /dev/null --max-time 5 -X POST "${url}events" | tr -d '\r' |
+      sed -n 's/^Allow: //p')
+    [[ $allow == "GET, HEAD" ]] || fail "405 without 'Allow: GET, HEAD' (got '$allow')"
+    [[ $(curl -s -o /dev/null -w '%{http_code}' --max-time 10 "${url}api/runs") == 200 ]] ||
+      fail "GET /api/runs after the refused requests failed"
+    echo "ok: the running dashboard answers GET /api/runs 200, POST/PUT/DELETE/PATCH 405"
     stop_dashboard
     ;;
   *)

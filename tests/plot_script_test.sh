@@ -153,4 +153,80 @@ cp "$work/analytic/kink.csv" "$work/analytic/soliton.csv" "$work/bad/"
 expect_bad_input "analytic, missing kink_soliton.csv" analytic --dir "$work/bad"
 check_no_leftovers "$work/bad" "analytic, missing kink_soliton.csv"
 
+# --- compare, and the pictures of issue 19 item 5 -------------------------------------------------
+plot compare --a "$work/x1.csv" --b "$work/x2.csv" --out "$work/compare.png" --title "x1 - x2"
+check_png "$work/compare.png"
+expect_bad_input "compare, CSV lacking a column" compare --a "$work/x1.csv" \
+  --b "$work/bad/no_qdot.csv" --out "$work/bad/out.png"
+check_no_leftovers "$work/bad" "compare, CSV lacking a column"
+# The animation's geometry and layout, checked on the script's own functions: a knee at the
+# angle its pedal asks for has its foot on the pedal, with either pedal map (the cosine map is
+# drawn on the planar leg); a sweep of x says its unit; the legend names both pedals' legs; in
+# the 480x360 GIF frame the text block, the legend and the drawing do not overlap.
+"$python" - "$script" <<'EOF' || fail "the animation's geometry or layout (see above)"
+import importlib.util, sys
+import numpy as np
+spec = importlib.util.spec_from_file_location("kp", sys.argv[1])
+kp = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(kp)
+failures = []
+# The shipped planar geometry (crank.radius, thigh, shank, hip_x, hip_y defaults).
+crank = {"radius": 0.17, "thigh": 0.46, "shank": 0.46, "hip_x": -0.15, "hip_y": 0.7,
+         "q0": 0.5, "amplitude": 0.5}
+for kinematics in ("cosine", "planar"):
+    crank["kinematics"] = kinematics
+    for theta in np.linspace(0.0, 2 * np.pi, 13):
+        for side in ("left", "right"):
+            q_ref = kp.reference_angle(crank, side, theta)
+            hip, knee, foot, pedal = kp.leg_points(crank, side, theta, q_ref)
+            if np.hypot(*(foot - pedal)) > 1e-9:
+                failures.append(f"{kinematics} {side} theta {theta:.2f}: the foot is "
+                                f"{np.hypot(*(foot - pedal)):.3f} m off its pedal at q = q_ref")
+            if abs(np.hypot(*(knee - hip)) - crank["thigh"]) > 1e-9:
+                failures.append(f"{kinematics} {side}: the thigh is not {crank['thigh']} m")
+if kp.SWEEP_UNITS.get("x") != " cm":
+    failures.append("a sweep of x does not say cm")
+if failures:
+    print("\n".join(failures))
+    sys.exit(1)
+EOF
+"$python" - "$script" <<'EOF' || fail "the animation's layout (see above)"
+import importlib.util, sys
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+spec = importlib.util.spec_from_file_location("kp", sys.argv[1])
+kp = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(kp)
+# The shipped planar geometry (crank.radius, thigh, shank, hip_x, hip_y defaults).
+crank = {"radius": 0.17, "thigh": 0.46, "shank": 0.46, "hip_x": -0.15, "hip_y": 0.7,
+         "q0": 0.5, "amplitude": 0.5}
+failures = []
+for kinematics in ("cosine", "planar"):
+    crank["kinematics"] = kinematics
+    for fmt in ("gif", "mp4"):
+        figure, ax, text, legend, *_ = kp.animation_figure(crank, "pedaling", fmt)
+        text.set_text("t =  9.99 s\n\nleft knee\n q = +0.000 rad\n     ( +0.0 deg)\n\n"
+                      "right knee\n q = +0.000 rad\n     ( +0.0 deg)\n\n"
+                      "crank\n theta = 359.9 deg\n  60.0 rpm")
+        canvas = FigureCanvasAgg(figure)
+        canvas.draw()
+        renderer = canvas.get_renderer()
+        boxes = {"text": text.get_window_extent(renderer),
+                 "legend": legend.get_window_extent(renderer),
+                 "drawing": ax.get_window_extent(renderer),
+                 "title": figure._suptitle.get_window_extent(renderer)}
+        names = list(boxes)
+        for i, a in enumerate(names):
+            for b in names[i + 1:]:
+                if boxes[a].overlaps(boxes[b]):
+                    failures.append(f"{kinematics} {fmt}: the {a} overlaps the {b}")
+        labels = [t.get_text() for t in legend.get_texts()]
+        for wanted in ("left leg", "right leg", "left: asked by its pedal",
+                       "right: asked by its pedal"):
+            if wanted not in labels:
+                failures.append(f"{kinematics} {fmt}: no legend entry '{wanted}' ({labels})")
+if failures:
+    print("\n".join(failures))
+    sys.exit(1)
+EOF
+
 echo "plot_script_test: all checks passed"

@@ -578,25 +578,13 @@ def reference_angle(crank, side, theta):
     return planar_reference_angle(crank, phase)
 
 
-def command_animate(args):
-    """Writes the stick-figure animation of a finished run at real time (ffmpeg encodes)."""
-    import matplotlib.animation as animation  # only here: the plots do not need it
+def animation_figure(crank, name, fmt):
+    """The animation's figure and its artists, before any frame is drawn.
 
-    name, crank = read_run_parameters(args.run_json)
-    data = read_trajectory(args.csv)
-    fmt = args.format
-    if not args.out.endswith("." + fmt):
-        raise InputError(args.out, f"--format {fmt} needs a file name ending in .{fmt}")
-    if os.path.exists(args.out):
-        raise InputError(args.out, "exists already; choose another --out")
-    if not animation.FFMpegWriter.isAvailable():
-        raise InputError("ffmpeg", "not found (Debian package ffmpeg)")
-    t = data["t"]
-    fps = ANIMATION_FPS[fmt]
-    frames = max(1, int(round(t[-1] * fps)))  # real time: frame i shows t = i / fps
-    step = t[1] - t[0] if len(t) > 1 else 1.0
-    rows = np.clip(np.rint(np.arange(frames) / fps / step).astype(int), 0, len(t) - 1)
-
+    Returns (figure, ax, text, legend, crank_arm, legs, ghosts, cleats): the text block on the
+    left, the drawing on the right, the legend under both (tests/plot_script_test.sh checks
+    that none overlaps another at the GIF's 480x360).
+    """
     planar = crank["kinematics"] == "planar"
     figure = Figure(figsize=ANIMATION_SIZE_IN[fmt], dpi=ANIMATION_DPI)
     # The text block on the left, the drawing on the right, the legend under both: nothing
@@ -624,10 +612,34 @@ def command_animate(args):
                               label=f"{side} leg")
         cleats[side], = ax.plot([], [], ":", color=colour, linewidth=1.5)
     handles = [legs["left"], legs["right"], ghosts["left"], ghosts["right"]]
-    figure.legend(handles=handles, loc="lower center", ncol=2, fontsize="x-small",
-                  frameon=False, bbox_to_anchor=(0.5, 0.0))
+    legend = figure.legend(handles=handles, loc="lower center", ncol=2, fontsize="x-small",
+                           frameon=False, bbox_to_anchor=(0.5, 0.0))
     text = figure.text(0.02, 0.86, "", fontsize="x-small", family="monospace",
                        verticalalignment="top")
+    return figure, ax, text, legend, crank_arm, legs, ghosts, cleats
+
+
+def command_animate(args):
+    """Writes the stick-figure animation of a finished run at real time (ffmpeg encodes)."""
+    import matplotlib.animation as animation  # only here: the plots do not need it
+
+    name, crank = read_run_parameters(args.run_json)
+    data = read_trajectory(args.csv)
+    fmt = args.format
+    if not args.out.endswith("." + fmt):
+        raise InputError(args.out, f"--format {fmt} needs a file name ending in .{fmt}")
+    if os.path.exists(args.out):
+        raise InputError(args.out, "exists already; choose another --out")
+    if not animation.FFMpegWriter.isAvailable():
+        raise InputError("ffmpeg", "not found (Debian package ffmpeg)")
+    t = data["t"]
+    fps = ANIMATION_FPS[fmt]
+    frames = max(1, int(round(t[-1] * fps)))  # real time: frame i shows t = i / fps
+    step = t[1] - t[0] if len(t) > 1 else 1.0
+    rows = np.clip(np.rint(np.arange(frames) / fps / step).astype(int), 0, len(t) - 1)
+
+    planar = crank["kinematics"] == "planar"
+    figure, ax, text, _, crank_arm, legs, ghosts, cleats = animation_figure(crank, name, fmt)
 
     def draw(frame):
         row = rows[frame]

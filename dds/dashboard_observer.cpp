@@ -605,7 +605,7 @@ class DashboardObserver::Impl {
     if (from && to && to->first > from->first && to->second > from->second && enough_seen) {
       s.steps_per_s = static_cast<double>(to->second - from->second) /
                       std::chrono::duration<double>(to->first - from->first).count();
-      s.real_time_factor = s.steps_per_s * run.step_s;
+      s.real_time_factor = *s.steps_per_s * run.step_s;
     }
     return s;
   }

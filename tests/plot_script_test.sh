@@ -200,6 +200,7 @@ spec.loader.exec_module(kp)
 crank = {"radius": 0.17, "thigh": 0.46, "shank": 0.46, "hip_x": -0.15, "hip_y": 0.7,
          "q0": 0.5, "amplitude": 0.5}
 failures = []
+kp.warm_up()  # what `serve` draws first (its small figure must fit the fixed margins)
 for kinematics in ("cosine", "planar"):
     crank["kinematics"] = kinematics
     for fmt in ("gif", "mp4"):

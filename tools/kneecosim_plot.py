@@ -398,8 +398,10 @@ def command_compare(args):
     save_png(figure, args.out)
 
 
-# The swept keys' units in the legend: x in cm (SPEC 1); J, a, b in the paper's normalized units.
-SWEEP_UNITS = {"x": " cm", "J": " (normalized)", "a": " (normalized)", "b": " (normalized)"}
+# The swept keys' units in the legend: x in cm (SPEC 1) on every entry; J, a, b are in the
+# paper's normalized units, said once in the legend's title.
+SWEEP_UNITS = {"x": " cm"}
+SWEEP_LEGEND_TITLE = {"J": "J (normalized)", "a": "a (normalized)", "b": "b (normalized)"}
 
 
 def command_sweep(args):
@@ -420,7 +422,8 @@ def command_sweep(args):
         label_axes(ax, title, ylabel)
     # One legend for the whole figure, beside the top-right panel.
     axes[0, -1].legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0,
-                       ncol=legend_columns, fontsize="small")
+                       ncol=legend_columns, fontsize="small",
+                       title=SWEEP_LEGEND_TITLE.get(args.key), title_fontsize="small")
     title = args.title if args.title is not None else SWEEP_DEFAULT_TITLE[args.figure].format(key=args.key)
     figure.suptitle(title)
     save_png(figure, args.out)
@@ -456,7 +459,7 @@ def command_analytic(args):
 
 def warm_up():
     """Draws a small throw-away figure: loads the fonts, mathtext and the PNG encoder."""
-    figure, axes = new_figure(1, 1, 2.0, 1.5)
+    figure, axes = new_figure(1, 1, 2.0, 2.5)  # the fixed margins need 1.6 in of height
     axes[0, 0].plot([0.0, 1.0], [0.0, 1.0])
     label_axes(axes[0, 0], LEFT_TITLE, VELOCITY_LABEL + ANGLE_LABEL + r"$\theta\omega$")
     figure.suptitle("warm-up")

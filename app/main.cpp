@@ -69,18 +69,21 @@ bool Given(const RunOptions& options, const std::string& option) {
 
 /// Options that mean nothing for this kind of run are refused (one line, exit 2) rather than
 /// silently ignored: the DDS options without DDS, --jobs without a sweep, --pace and the
-/// checkpoints without co-simulation, the co-simulation scheme's keys with --mode monolithic.
-/// --domain and --dds-transport without DDS (harmless, and passed by scripts to every run) are
-/// said once to be ignored.
+/// checkpoints without co-simulation, the co-simulation scheme's keys with --mode monolithic or
+/// reference. --domain and --dds-transport without DDS (harmless, and passed by scripts to every
+/// run) are said once to be ignored.
 void RefuseIgnoredOptions(const RunOptions& options, const Scenario& scenario) {
-  const bool monolithic = options.mode == "monolithic";
+  // --mode monolithic and --mode reference: one solve of the whole system in this process.
+  const bool monolithic = options.mode != "cosim";
   const bool dds = !monolithic && options.transport == "dds";
+  const std::string mode = "--mode " + options.mode;
   const std::string kind =
-      monolithic ? "--mode monolithic (one solve in this process)" : "--transport inproc";
+      monolithic ? mode + " (one solve in this process)" : std::string("--transport inproc");
   if (monolithic && Given(options, "--transport") && options.transport == "dds") {
-    throw ConfigError(
-        "--transport dds: --mode monolithic is one solve in this process; leave --transport "
-        "away, or use --mode cosim");
+    throw ConfigError(fmt::format(
+        "--transport dds: {} is one solve in this process; leave --transport away, or use "
+        "--mode cosim",
+        mode));
   }
   if (!dds) {
     // Where the DDS domain and transport are (scripts pass them to every run): said once.
@@ -112,8 +115,8 @@ void RefuseIgnoredOptions(const RunOptions& options, const Scenario& scenario) {
   if (monolithic) {
     for (const char* option : {"--pace", "--checkpoint-interval"}) {
       if (Given(options, option)) {
-        throw ConfigError(fmt::format(
-            "{}: co-simulation only; --mode monolithic is one solve: leave it away", option));
+        throw ConfigError(
+            fmt::format("{}: co-simulation only; {} is one solve: leave it away", option, mode));
       }
     }
     for (const std::string& assignment : options.overrides) {
@@ -123,9 +126,9 @@ void RefuseIgnoredOptions(const RunOptions& options, const Scenario& scenario) {
         if (assignment.rfind(std::string(key), 0) == 0 &&
             assignment.find('=') == std::string(key).size()) {
           throw ConfigError(fmt::format(
-              "--set {}: a key of the co-simulation scheme, and --mode monolithic uses none: "
-              "leave it away, or use --mode cosim",
-              assignment));
+              "--set {}: a key of the co-simulation scheme, and {} uses none: leave it away, "
+              "or use --mode cosim",
+              assignment, mode));
         }
       }
     }
@@ -189,7 +192,7 @@ int Run(const RunOptions& options) {
   description.scenario_file = options.scenario_file;
   description.overrides = options.overrides;
   description.mode = options.mode;
-  description.transport = options.mode == "monolithic" ? "none" : options.transport;
+  description.transport = options.mode == "cosim" ? options.transport : "none";
   description.make_plots = !options.no_plots;
   description.build_id = BuildId();
   description.checkpoint_interval_s = options.checkpoint_interval_s;
@@ -197,6 +200,7 @@ int Run(const RunOptions& options) {
   description.show_progress = !options.quiet;
   const auto make_stepper = [&](const Scenario& point, std::size_t point_index) {
     if (options.mode == "monolithic") return MonolithicStepper(point);
+    if (options.mode == "reference") return ReferenceStepper(point);
     if (dds) return LocalDdsStepper(point, dds_options, kDefaultGrantLead, point_index);
     return InProcessStepper(point, options.pace);
   };
@@ -409,9 +413,11 @@ int main(int argc, char** argv) {
                   "DDS (default); inproc: all participants in this process")
       ->check(OneOf({"dds", "inproc"}));
   run->add_option("--mode", run_options.mode,
-                  "cosim: participants coupled every macro step; monolithic: one CVODE solve of "
-                  "the whole system (the reference)")
-      ->check(OneOf({"cosim", "monolithic"}));
+                  "cosim: the three participants co-simulated; monolithic: one CVODE solve of "
+                  "the whole system at cosim.rtol/atol; reference: the whole system with an "
+                  "8th-order Runge-Kutta at rtol 1e-13, atol 1e-15 (slow: what errors are "
+                  "measured against)")
+      ->check(OneOf({"cosim", "monolithic", "reference"}));
   run->add_option("--domain", run_options.domain, "DDS domain id")->check(WholeNumberIn(0, 232));
   run->add_option("--dds-transport", run_options.dds_transport, kDdsTransportHelp)
       ->check(OneOf(DdsTransportChoices()));

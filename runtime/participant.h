@@ -3,9 +3,9 @@
 /// The participant seam. A participant integrates one iteration of one window as
 /// Integrate(inputs) -> its samples at the window's macro points: no threads, clocks or I/O
 /// inside, so the same object runs on the in-process bus and in its own process over DDS and
-/// gives the same bits. It keeps no state between calls but its solver's memory: its state at a
-/// window start is its own converged sample there (an exact restart point, SPEC 3a), and every
-/// input comes from the WindowInputs it is handed.
+/// gives the same bits. It keeps no state between calls but its solver's memory (the steps of
+/// the window being iterated): its state at a window start is its own converged sample there
+/// (an exact restart point, SPEC 3a), and every input comes from the WindowInputs it is handed.
 
 #include <cstdint>
 #include <span>
@@ -13,7 +13,6 @@
 #include <vector>
 
 #include "model/crank.h"
-#include "model/cvode_integrator.h"
 #include "runtime/messages.h"
 #include "runtime/scenario.h"
 #include "runtime/waveform.h"
@@ -36,29 +35,14 @@ class Participant {
   /// Converged samples of the other roles that any iteration of `span` reads.
   virtual std::vector<SampleKey> ConvergedInputs(const WindowSpan& span) const = 0;
   /// Integrates one iteration of one window from the participant's own converged sample at the
-  /// window start: ONE solver run (restart at the start, stop time at the end, dense output at
-  /// the macro points). Returns the samples of steps first + 1 .. last.
+  /// window start: one run of its WindowSolver (runtime/window_solver.h: the steps chosen in
+  /// the window's first iteration, replayed in its later ones). Returns the samples of steps
+  /// first + 1 .. last.
   virtual std::vector<Sample> Integrate(const WindowInputs& inputs) = 0;
 };
 
 /// Throws NumericalError naming the role, step, time and value if any state entry is NaN or Inf.
 void CheckFiniteState(Role role, std::int64_t step, double t_s, std::span<const double> state);
-
-/// One solver run over a window: restarts `integrator` at t_first from y0 (the inputs of the
-/// iteration are new), stops at t_last, and calls on_point(step, y) at every macro point after
-/// the start (dense output), after checking that y is finite.
-template <class OnPoint>
-void IntegrateWindow(model::CvodeIntegrator& integrator, const Scenario& scenario, Role role,
-                     const WindowSpan& span, std::span<const double> y0, OnPoint&& on_point) {
-  integrator.Reinitialize(scenario.TimeAt(span.first_step), y0);
-  integrator.SetStopTime(scenario.TimeAt(span.last_step));
-  for (std::int64_t step = span.first_step + 1; step <= span.last_step; ++step) {
-    const double t = scenario.TimeAt(step);
-    const auto y = integrator.AdvanceToInterpolated(t);
-    CheckFiniteState(role, step, t, y);
-    on_point(step, y);
-  }
-}
 
 /// u at t = 0 on knee `side` in its initial state, from the crank's initial state in the scenario
 /// (0 when the link's gain is zero): the knees' q''(0), which window 0's guess needs before any

@@ -36,8 +36,8 @@ SteppingStats RunInProcessCosim(const Scenario& scenario,
                                 std::vector<std::unique_ptr<Participant>> participants,
                                 const RowSink& sink, const ProgressCallback& progress,
                                 double pace) {
-  return RunInProcessCosim(scenario, std::move(participants), StepIo{sink, progress, {}, nullptr},
-                           pace);
+  return RunInProcessCosim(scenario, std::move(participants),
+                           StepIo{sink, progress, {}, nullptr, {}}, pace);
 }
 
 SteppingStats RunInProcessCosim(const Scenario& scenario,

@@ -440,7 +440,8 @@ void ExpectRestartsGiveTheSameBytes(const Scenario& s) {
                checkpoints.push_back(take());
                EXPECT_EQ(checkpoints.back().point.step, step);
              },
-             nullptr});
+             nullptr,
+             {}});
   const std::int64_t every = s.CheckpointSteps();
   ASSERT_EQ(static_cast<std::int64_t>(checkpoints.size()), (s.StepCount() - 1) / every);
   for (std::size_t i = 0; i < checkpoints.size(); ++i) {
@@ -462,7 +463,8 @@ void ExpectRestartsGiveTheSameBytes(const Scenario& s) {
                },
                {},
                {},
-               &back.checkpoint});
+               &back.checkpoint,
+               {}});
     ASSERT_EQ(static_cast<std::int64_t>(rest.size()), s.StepCount() - from) << "from " << from;
     std::vector<TrajectoryRow> joined(full.begin(), full.begin() + from + 1);
     joined.insert(joined.end(), rest.begin(), rest.end());

@@ -283,6 +283,12 @@ check "too short for a peak: cannot be judged" grep -q "the paper's claim cannot
 for f in fig2_kink_antikink fig3_soliton_antisoliton fig4_kink_soliton; do check "$f.png" test -s "figs/$f.png"; done
 check "run --help explains --set" sh -c "'$bin' run --help | grep -q -- '--set'"
 
+# Issue 19 item 8: counts in run.json are whole numbers; echo's help says what --count counts.
+check "run.json: max_iterations is 30, not 30.0" python3 -c "
+import json; c = json.load(open('a/run.json'))['parameters']['cosim']
+assert all(isinstance(c[k], int) for k in ('max_iterations', 'window', 'checkpoint_every', 'extrapolation')), c"
+check "echo --help: one line per point" sh -c "'$bin' echo --help | grep -q 'one line per point'"
+
 # Issue 19 item 10: `kneecosim scenarios` lists every shipped scenario, its description and keys.
 "$bin" scenarios > scenarios.log
 for file in "$src"/scenarios/*.toml; do

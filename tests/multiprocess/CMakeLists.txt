@@ -44,6 +44,8 @@ kneecosim_multiprocess_test(pedaling_planar_default 117 60 compare pedaling defa
 kneecosim_multiprocess_test(non_convergence 118 60 non_convergence)
 # Peak resident memory of every process of a DDS run under 30 MiB (issue 19 item 9).
 kneecosim_multiprocess_test(memory 120 60 memory)
+# `kneecosim run --quiet` over DDS: only the paths (domain 189).
+kneecosim_multiprocess_test(quiet 189 60 quiet)
 # A sweep over DDS with --jobs 2 equals a serial in-process sweep, point by point (domain 230).
 add_test(NAME multiprocess.sweep_jobs
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sweep_jobs_test.sh $<TARGET_FILE:kneecosim> ${PROJECT_SOURCE_DIR} 230)

@@ -189,6 +189,19 @@ case $case_name in
     echo "ok: the advised command converges: kneecosim run $command"
     ;;
 
+  quiet)
+    # `kneecosim run --quiet` over DDS: the paths of the outputs on stdout, nothing else, and
+    # nothing on stderr (issue 19 item 12).
+    "$bin/kneecosim" run "$scenarios/paper.toml" --domain "$domain" --quiet --set cosim.t_end=1 \
+      --out "$work/dds" >"$work/quiet.out" 2>"$work/quiet.err" || fail "the run failed: $(cat "$work/quiet.err")"
+    expected=$(printf 'trajectory: %s\nrun record: %s\nplot:       %s' "$work/dds/trajectory.csv" \
+      "$work/dds/run.json" "$work/dds/trajectory.png")
+    [[ $(cat "$work/quiet.out") == "$expected" ]] ||
+      fail "--quiet printed: $(cat "$work/quiet.out")"
+    [[ ! -s $work/quiet.err ]] || fail "--quiet wrote on stderr: $(cat "$work/quiet.err")"
+    echo "ok: --quiet over DDS prints the three paths only"
+    ;;
+
   memory)
     # Each process's peak resident memory (VmHWM) during a DDS run stays under 30 MiB (issue 19
     # item 9: 55 MiB while every KEEP_ALL endpoint preallocated 256 samples of the largest

@@ -119,7 +119,7 @@ case $case_name in
     less_than "$detected" 3 || fail "detection took $detected s"
     less_than "$exited" 5 || fail "the processes took $exited s to exit"
     if [[ $role == orchestrator ]]; then
-      assert_aborted_record "kneecosim-orchestrator (pid $victim) killed"
+      assert_aborted_record "kneecosim-orchestrator (pid $victim) was killed by SIGKILL"
       grep -q "last complete trajectory row written: " "$work/run/run.json" ||
         fail "the record does not give the last row"
     else

@@ -112,8 +112,8 @@ Json RunJson(const RunSnapshot& run, const DashboardObserver& observer, bool wit
       {"step_s", run.step_s},
       {"t_s", run.t_s},
       {"t_end_s", run.t_end_s},
-      {"steps_per_s", run.steps_per_s},
-      {"real_time_factor", run.real_time_factor},
+      {"steps_per_s", run.steps_per_s ? Json(*run.steps_per_s) : Json(nullptr)},
+      {"real_time_factor", run.real_time_factor ? Json(*run.real_time_factor) : Json(nullptr)},
       {"iterations_per_window",
        run.iterations_per_window ? Json(*run.iterations_per_window) : Json(nullptr)},
       {"geometry",
@@ -153,6 +153,20 @@ class DashboardServer {
     if (!server_.set_mount_point("/", web_dir.string())) {
       throw ConfigError(fmt::format("--web-dir {}: not a folder", web_dir.string()));
     }
+    // The dashboard only reads: any other method gets 405 at once, before cpp-httplib would
+    // wait for a request body (a POST without Content-Length got no answer at all), and the
+    // connection is closed so that an unread body is never taken for the next request.
+    server_.set_pre_routing_handler([](const httplib::Request& req, httplib::Response& res) {
+      if (req.method == "GET" || req.method == "HEAD")
+        return httplib::Server::HandlerResponse::Unhandled;
+      res.status = 405;
+      res.set_header("Allow", "GET, HEAD");
+      res.set_header("Connection", "close");
+      res.set_content(
+          fmt::format("{} is not allowed: the dashboard is read-only (GET, HEAD)\n", req.method),
+          "text/plain");
+      return httplib::Server::HandlerResponse::Handled;
+    });
     server_.Get("/", [](const httplib::Request&, httplib::Response& res) {
       res.set_redirect("/dashboard.html");
     });
@@ -335,17 +349,21 @@ void AddDashboardCommand(CLI::App& app, std::function<int()>& action) {
       "Serve a live web page of every run on a DDS domain: participants, status, steps/s, plots "
       "of both knees and the crank, an animated stick figure (passive; GET only)");
   command->add_option("--domain", options->domain, "DDS domain id of the runs")
-      ->check(CLI::Range(0, 232));
+      ->check(WholeNumberIn(0, 232));
   command->add_option("--dds-transport", options->dds_transport, kDdsTransportHelp)
-      ->check(CLI::IsMember(DdsTransportChoices()));
+      ->check(OneOf(DdsTransportChoices()));
   command->add_option("--run-id", options->run_id, "Only this run (default: every run seen)");
-  command->add_option("--port", options->port,
-                      "TCP port of the page (default 8080; 0: any free port, printed)");
+  command
+      ->add_option("--port", options->port,
+                   "TCP port of the page (default 8080; 0: any free port, printed)")
+      ->check(WholeNumberIn(0, 65535));
   command->add_option("--bind", options->bind,
                       "Address to listen on (default 127.0.0.1: this host only; 0.0.0.0: every "
                       "interface)");
-  command->add_option("--plot-every", options->plot_every,
-                      "Send every Nth step to the plots (default 10)");
+  command
+      ->add_option("--plot-every", options->plot_every,
+                   "Send every Nth step to the plots (default 10)")
+      ->check(WholeNumberIn(1, 1000000));
   command->add_option(
       "--web-dir", options->web_dir,
       std::string("Folder with the page's files (default: the build's ") + KNEECOSIM_WEB_DIR + ")");

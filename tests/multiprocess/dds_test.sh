@@ -175,6 +175,54 @@ case $case_name in
       "$work/kneecosim.log" || fail "the reason does not give each role's residual"
     grep -q '"status": "aborted"' "$work/dds/run.json" || fail "run.json does not say aborted"
     ls "$work/dds"/trajectory.csv* >/dev/null 2>&1 || fail "no partial trajectory kept"
+    # The advice is an action that can succeed (issue 19 item 3): not `kneecosim resume` (the
+    # same window would fail again) but a new run, as a command to copy; it converges.
+    ! grep -q "kneecosim resume" "$work/kneecosim.log" ||
+      fail "a convergence failure advises kneecosim resume, which fails the same way"
+    advice=$(grep -o "start a new one with more iterations.*: kneecosim run .*" "$work/kneecosim.log") ||
+      fail "no advice to start a new run"
+    command=${advice#*: kneecosim run }
+    # shellcheck disable=SC2086 # the advised command line, word by word
+    "$bin/kneecosim" run $command --transport inproc --no-plots --set cosim.t_end=0.5 \
+      --out "$work/advised" >"$work/advised.log" 2>&1 ||
+      fail "the advised command failed: kneecosim run $command"
+    echo "ok: the advised command converges: kneecosim run $command"
+    ;;
+
+  quiet)
+    # `kneecosim run --quiet` over DDS: the paths of the outputs on stdout, nothing else, and
+    # nothing on stderr (issue 19 item 12).
+    "$bin/kneecosim" run "$scenarios/paper.toml" --domain "$domain" --quiet --set cosim.t_end=1 \
+      --out "$work/dds" >"$work/quiet.out" 2>"$work/quiet.err" || fail "the run failed: $(cat "$work/quiet.err")"
+    expected=$(printf 'trajectory: %s\nrun record: %s\nplot:       %s' "$work/dds/trajectory.csv" \
+      "$work/dds/run.json" "$work/dds/trajectory.png")
+    [[ $(cat "$work/quiet.out") == "$expected" ]] ||
+      fail "--quiet printed: $(cat "$work/quiet.out")"
+    [[ ! -s $work/quiet.err ]] || fail "--quiet wrote on stderr: $(cat "$work/quiet.err")"
+    echo "ok: --quiet over DDS prints the three paths only"
+    ;;
+
+  memory)
+    # Each process's peak resident memory (VmHWM) during a DDS run stays under 30 MiB (issue 19
+    # item 9: 55 MiB while every KEEP_ALL endpoint preallocated 256 samples of the largest
+    # waveform). Read after 2 and 6 s of the 10 s ride (paced: 5 s of wall time; the file lags
+    # the participants by up to a second of buffered rows).
+    "$bin/kneecosim" run "$scenarios/pedaling.toml" --domain "$domain" --no-plots --pace 2 \
+      --out "$work/dds" >"$work/kneecosim.log" 2>&1 &
+    run_pid=$!
+    pids+=("$run_pid")
+    wait_for_text "$work/kneecosim.log" "all joined and matched" 30
+    peak() { awk '/VmHWM/ {print int($2 / 1024)}' "/proc/$1/status"; }
+    for rows in 2000 6000; do
+      wait_for_rows "$work/dds/trajectory.csv.partial" "$rows" 30
+      for name in kneecosim-orchestrator kneecosim-left-leg kneecosim-right-leg kneecosim-crank; do
+        pid=$(child_pid "$run_pid" "$name")
+        mib=$(peak "$pid") || fail "$name (pid $pid) ended before its memory was read"
+        echo "measured: $name peak resident $mib MiB after $rows rows"
+        ((mib < 30)) || fail "$name holds $mib MiB at its peak (limit 30 MiB)"
+      done
+    done
+    wait_for "$run_pid" 30 || fail "the run failed: $(tail -3 "$work/kneecosim.log")"
     ;;
 
   *)

@@ -13,6 +13,7 @@
 
 #include "config/scenario_loader.h"
 #include "dds/bus.h"
+#include "runtime/orchestrator_loop.h"
 #include "runtime/trajectory.h"
 #include "runtime/window_driver.h"
 
@@ -51,11 +52,11 @@ std::string Describe(const std::string& host, std::int64_t pid) {
 
 }  // namespace
 
-struct DdsOrchestrator::Impl {
+struct DdsOrchestrator::Impl final : OrchestratorEndpoint {
   Impl(const DdsOptions& options_in, const Scenario& scenario_in, std::int64_t window)
       : options(options_in),
         scenario(scenario_in),
-        grant_lead(std::max<std::int64_t>(window, 1)),
+        grant_lead(window),
         domain(options, "kneecosim-orchestrator"),
         config_writer(domain, kConfigTopic, kConfigQos),
         ack_writer(domain, kAnnounceAckTopic, kHandshakeQos, Notifier()),
@@ -420,7 +421,7 @@ struct DdsOrchestrator::Impl {
     return roster;
   }
 
-  void Grant(std::int64_t until_step) {
+  void Grant(std::int64_t until_step) override {
     StepGrantMsg grant;
     SetRunId(grant.run_id(), options.run_id);
     grant.granted_until_step(until_step);
@@ -569,122 +570,54 @@ struct DdsOrchestrator::Impl {
     lock.lock();
   }
 
-  SteppingStats Step(const StepIo& io, nlohmann::ordered_json& extra) {
-    std::unique_ptr<WindowRecorder> recorder;
-    try {
-      return Step(io, extra, recorder);
-    } catch (...) {
-      if (recorder) recorder->FinalCheckpoint();  // kneecosim resume goes on from it
-      throw;
+  // ---- OrchestratorEndpoint: what the orchestrator's loop (runtime/orchestrator_loop.h) needs.
+
+  void Rollback(const RestartPoint& point) override { PublishRollback(point, epoch); }
+
+  EndpointWake Await(std::vector<Waveform>& arrived, Clock::time_point wake_at,
+                     std::int64_t row) override {
+    std::unique_lock lock(mutex);
+    ThrowIfStopped();
+    wake_row = row;
+    bool timed_out = false;
+    if (events == seen_events) {
+      timed_out = !changed.wait_until(lock, wake_at, [&] {
+        return events != seen_events || stop_reason || abort_reason ||
+               (!inbox.empty() && AllRecordedFrom(wake_row));
+      });
     }
+    ThrowIfStopped();
+    // Events from now on wake the next wait: samples that come while the loop works on the ones
+    // it takes now must not be slept through.
+    seen_events = events;
+    arrived.swap(inbox);
+    std::deque<Announcement> pending;
+    pending.swap(announces);
+    lock.unlock();
+    if (!pending.empty()) HandleAnnouncements(std::move(pending), Phase::kStepping);
+    return timed_out && arrived.empty() ? EndpointWake::kDeadline : EndpointWake::kChanged;
   }
 
-  SteppingStats Step(const StepIo& io, nlohmann::ordered_json& extra,
-                     std::unique_ptr<WindowRecorder>& recorder) {
-    const std::int64_t step_count = scenario.StepCount();
-    const std::int64_t last_step = step_count - 1;
-    const CouplingPlan plan(scenario);
-    recorder = std::make_unique<WindowRecorder>(scenario, plan, io.sink, io.checkpoint, io.resume);
-    const std::int64_t first = io.resume != nullptr ? io.resume->point.step : 0;
-    if (io.resume != nullptr) PublishRollback(io.resume->point, epoch);
-    // Grant at least three windows ahead: a participant that reads only converged windows (the
-    // right leg on the tau link) may work a window behind the others.
-    const std::int64_t lead = std::max(grant_lead, 3 * scenario.WindowSteps());
-    const auto loop_start = Clock::now();
-    auto start = loop_start;          // pacing restarts at a rollback
-    std::int64_t paced_from = first;  // pacing counts from the step stepping (re)started at
-    const auto paced = [&](std::int64_t wanted) {
-      if (options.pace <= 0.0) return wanted;
-      const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
-      return std::min(wanted, paced_from + PacedGrant(scenario, options.pace, elapsed) - 1);
-    };
-    std::int64_t granted = paced(std::min(first + lead - 1, last_step));
-    Grant(granted);
-    std::int64_t reported = 0;
-    auto progress_deadline = Clock::now() + Seconds(options.step_timeout_s);
-    std::vector<Waveform> arrived;
-    std::unique_lock lock(mutex);
-    while (true) {
-      // Events from now on wake the wait below: samples that come while this thread works on
-      // the ones it takes now must not be slept through.
-      const std::uint64_t seen = events;
-      arrived.swap(inbox);
-      std::deque<Announcement> pending;
-      pending.swap(announces);
-      lock.unlock();
-      const std::int64_t before = recorder->next_row();
-      const int iteration_before = recorder->iteration();
-      for (const Waveform& waveform : arrived) recorder->Add(waveform);
-      arrived.clear();
-      if (!pending.empty()) HandleAnnouncements(std::move(pending), Phase::kStepping);
-      const std::int64_t next = recorder->next_row();
-      if (next != before || recorder->iteration() != iteration_before) {
-        progress_deadline = Clock::now() + Seconds(options.step_timeout_s);
-      }
-      if (recorder->done()) break;
-      // Keep the grant `lead` steps ahead of the last complete row; regrant every half lead so
-      // the grant costs one sample per lead/2 steps.
-      if (granted < last_step && next - 1 + lead / 2 >= granted) {
-        const std::int64_t wanted = paced(std::min(next - 1 + lead, last_step));
-        if (wanted > granted) {
-          granted = wanted;
-          Grant(granted);
-        }
-      }
-      if (io.progress && (next - reported >= 256 || next > step_count)) {
-        reported = next;
-        io.progress(
-            {std::max<std::int64_t>(next - 1, 0), recorder->window(), recorder->iteration()});
-      }
-      lock.lock();
-      complete_rows = std::max(complete_rows, next);
-      ThrowIfStopped();
-      if (std::vector<Role> lost = LostParticipants(); !lost.empty()) {
-        if (options.restarts <= 0) ThrowIfOver();
-        // Roll back to the newest restart point the recorder passed (t = 0 if none yet).
-        const std::optional<RecorderCheckpoint> checkpoint = recorder->latest_checkpoint();
-        Rejoin(lock, std::move(lost), checkpoint ? &*checkpoint : nullptr, granted, extra);
-        lock.unlock();
-        recorder = std::make_unique<WindowRecorder>(scenario, plan, io.sink, io.checkpoint,
-                                                    checkpoint ? &*checkpoint : nullptr);
-        const std::int64_t from = checkpoint ? checkpoint->point.step : 0;
-        start = Clock::now();
-        paced_from = from;
-        granted = paced(std::min(from + lead - 1, last_step));
-        Grant(granted);
-        progress_deadline = Clock::now() + Seconds(options.step_timeout_s);
-        lock.lock();
-        continue;
-      }
-      wake_row = granted < last_step ? std::max(next, granted - lead / 2 + 1) : step_count;
-      // Paced: wake up for the next grant's wall time as well.
-      auto wake_at = progress_deadline;
-      if (options.pace > 0.0 && granted < last_step) {
-        const double next_s = PacedWallTime(scenario, options.pace,
-                                            granted + 1 - paced_from + PaceGranularity(scenario));
-        wake_at = std::min(wake_at, PacedDeadline(start, next_s));
-        progress_deadline = std::max(progress_deadline, wake_at + Seconds(options.step_timeout_s));
-      }
-      if (!changed.wait_until(lock, wake_at,
-                              [&] {
-                                return events != seen || stop_reason || abort_reason ||
-                                       (!inbox.empty() && AllRecordedFrom(wake_row));
-                              }) &&
-          inbox.empty() && Clock::now() >= progress_deadline) {
-        throw ProtocolError(fmt::format("no progress for {} s in run {}: {}",
-                                        options.step_timeout_s, options.run_id,
-                                        recorder->Missing()));
-      }
-    }
-    const std::chrono::duration<double> elapsed = Clock::now() - loop_start;
-    if (io.progress) io.progress({step_count, recorder->window(), recorder->iteration()});
-    const SchemeStats scheme_stats = recorder->stats();
-    if (!refused.empty()) extra["refused_participants"] = refused;
+  std::vector<Role> Lost(std::int64_t rows) override {
+    std::lock_guard lock(mutex);
+    complete_rows = std::max(complete_rows, rows);
+    return LostParticipants();
+  }
 
-    // Every row is in: the participants may leave (a grant of step_count says so). Their done
-    // only confirms they ended their loop.
-    Grant(step_count);
-    lock.lock();
+  void Replace(std::vector<Role> lost, const RecorderCheckpoint* checkpoint,
+               std::int64_t granted) override {
+    std::unique_lock lock(mutex);
+    if (options.restarts <= 0) ThrowIfOver();
+    Rejoin(lock, std::move(lost), checkpoint, granted, *extra);
+  }
+
+  std::string Waiting() const override { return ""; }
+
+  void Finish() override {
+    if (!refused.empty()) (*extra)["refused_participants"] = refused;
+    // The last grant said every row is in; the participants' done only confirms they ended
+    // their loop.
+    std::unique_lock lock(mutex);
     changed.wait_until(lock, Clock::now() + kDoneTimeout, [&] { return done.size() == 3; });
     if (done.size() != 3) {
       std::vector<std::string> missing;
@@ -695,7 +628,16 @@ struct DdsOrchestrator::Impl {
                  "kneecosim-orchestrator: warning: every row recorded, but no done from {}\n",
                  fmt::join(missing, ", "));
     }
-    return {step_count, elapsed.count(), scheme_stats, first};
+  }
+
+  SteppingStats Step(const StepIo& io, nlohmann::ordered_json& run_extra) {
+    extra = &run_extra;
+    OrchestratorRules rules;
+    rules.grant_lead = grant_lead;
+    rules.pace = options.pace;
+    rules.step_timeout_s = options.step_timeout_s;
+    rules.run_name = "run " + options.run_id;
+    return RunOrchestrator(scenario, *this, io, rules);
   }
 
   void Abort(const std::string& reason) {
@@ -733,7 +675,8 @@ struct DdsOrchestrator::Impl {
   nlohmann::ordered_json refused = nlohmann::ordered_json::array();  // main thread only
   /// When each process announcing a role already taken was first heard (main thread only).
   std::map<std::tuple<Role, std::string, std::int64_t>, Clock::time_point> first_heard;
-  RollbackMsg rollback_message;  // main thread only (reused: up to 180 kB)
+  RollbackMsg rollback_message;             // main thread only (reused: up to 180 kB)
+  nlohmann::ordered_json* extra = nullptr;  // main thread only: run.json's fields of Step
 
   // Shared with the listener threads, guarded by `mutex`.
   mutable std::mutex mutex;
@@ -745,6 +688,7 @@ struct DdsOrchestrator::Impl {
   std::vector<Waveform> inbox;
   std::map<Role, std::int64_t> latest_step;
   std::int64_t wake_row = 0;
+  std::uint64_t seen_events = 0;  ///< `events` when Await last took the inbox
   std::optional<std::string> abort_reason, stop_reason;
   std::int64_t foreign_samples = 0;
   std::map<Role, IgnoredSamples> participants_ignored;  // from the done messages

@@ -8,11 +8,9 @@
 
 #include "dds/orchestrator_node.h"
 #include "orchestrator/run_recorder.h"
+#include "runtime/orchestrator_loop.h"  // kDefaultGrantLead
 
 namespace kneecosim {
-
-/// Default number of steps the orchestrator grants ahead of the last complete row.
-inline constexpr std::int64_t kDefaultGrantLead = 128;
 
 /// A Stepper that steps `orchestrator` (already joined by `participants`) and fills run.json's
 /// participants (role, host, pid) and DDS fields. On failure it tells the participants (abort)

@@ -1,9 +1,10 @@
 #pragma once
 /// @file
-/// Co-simulation in one process: the three participants driven by the window driver
-/// (runtime/window_driver.h) over an in-process bus that hands every waveform to the stores of
-/// the participants that hear its role and to the recorder. The same driver runs each
-/// participant over DDS, so both transports give the same bits.
+/// What a stepping loop hands out and takes, whatever the transport (rows, progress, restart
+/// points, pacing), and co-simulation in one process: the orchestrator's loop
+/// (runtime/orchestrator_loop.h) over the in-process bus (runtime/inprocess_bus.h), each
+/// participant in the loop it runs in its own process over DDS, so both transports give the same
+/// bits.
 
 #include <chrono>
 #include <cstdint>

@@ -2,33 +2,39 @@
 
 #include <algorithm>
 
-#include "runtime/window_driver.h"
-
 namespace kneecosim {
+
+ParticipantLoop::ParticipantLoop(Participant& participant, const Scenario& scenario)
+    : role_(participant.role()),
+      complete_(scenario.StepCount()),
+      plan_(scenario),
+      store_(scenario, plan_),
+      driver_(participant, scenario, plan_, store_) {}
+
+std::string ParticipantLoop::Waiting(std::int64_t granted) const {
+  return driver_.done() ? std::string("the orchestrator's word that every row is recorded")
+                        : driver_.Waiting(granted);
+}
+
+std::vector<Waveform> ParticipantLoop::Take(const EndpointChange& change) {
+  if (change.restart) {
+    store_.Reset(*change.restart);
+    driver_.RestartAt(change.restart->window);
+  }
+  granted_ = change.granted;
+  // The orchestrator may say "complete" before this participant's store knows the last
+  // window's decision: it then goes on until it does.
+  if (finished()) return {};
+  return driver_.Advance(std::min(change.granted, complete_ - 1));
+}
 
 void RunParticipant(Participant& participant, ParticipantEndpoint& endpoint,
                     const Scenario& scenario) {
-  const CouplingPlan plan(scenario);
-  WaveformStore store(scenario, plan);
-  ParticipantDriver driver(participant, scenario, plan, store);
-  const auto waiting = [&driver](std::int64_t granted) {
-    return driver.done() ? std::string("the orchestrator's word that every row is recorded")
-                         : driver.Waiting(granted);
-  };
-  const std::int64_t complete = scenario.StepCount();
-  while (true) {
-    EndpointChange change = endpoint.AwaitChange(store, waiting);
-    if (change.restart) {
-      store.Reset(*change.restart);
-      driver.RestartAt(change.restart->window);
-    }
-    if (change.granted >= complete && driver.done()) return;
-    for (const Waveform& waveform : driver.Advance(std::min(change.granted, complete - 1))) {
-      endpoint.Publish(waveform);
-    }
-    // The orchestrator may have said "complete" before this participant's store knew the last
-    // window's decision.
-    if (change.granted >= complete && driver.done()) return;
+  ParticipantLoop loop(participant, scenario);
+  const auto waiting = [&loop](std::int64_t granted) { return loop.Waiting(granted); };
+  while (!loop.finished()) {
+    const EndpointChange change = endpoint.AwaitChange(loop.store(), waiting);
+    for (const Waveform& waveform : loop.Take(change)) endpoint.Publish(waveform);
   }
 }
 

@@ -8,9 +8,11 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "runtime/participant.h"
 #include "runtime/waveform.h"
+#include "runtime/window_driver.h"
 
 namespace kneecosim {
 
@@ -39,9 +41,38 @@ class ParticipantEndpoint {
       WaveformStore& store, const std::function<std::string(std::int64_t granted)>& waiting) = 0;
 };
 
-/// Runs `participant` through every window of `scenario` over `endpoint`, going back to a
-/// restart point whenever the endpoint says so; returns once the orchestrator says the run is
-/// complete.
+/// A participant's side of a run, one endpoint change at a time: what RunParticipant does
+/// between two waits. Over DDS RunParticipant drives it in the participant's process; the
+/// in-process bus drives the same object from its own loop (runtime/inprocess_bus.h).
+class ParticipantLoop {
+ public:
+  ParticipantLoop(Participant& participant, const Scenario& scenario);
+  ParticipantLoop(const ParticipantLoop&) = delete;
+  ParticipantLoop& operator=(const ParticipantLoop&) = delete;
+
+  /// What the endpoint fills with every waveform it received.
+  WaveformStore& store() { return store_; }
+  /// Goes on from a rollback if `change` brings one, then integrates what the store and the
+  /// grant allow. Returns the waveforms to publish, in order.
+  std::vector<Waveform> Take(const EndpointChange& change);
+  /// True once the orchestrator said the run is complete and every window is done.
+  bool finished() const { return granted_ >= complete_ && driver_.done(); }
+  /// What the participant waits for, for the endpoint's timeout messages.
+  std::string Waiting(std::int64_t granted) const;
+  Role role() const { return role_; }
+
+ private:
+  const Role role_;
+  const std::int64_t complete_;
+  const CouplingPlan plan_;
+  WaveformStore store_;
+  ParticipantDriver driver_;
+  std::int64_t granted_ = -2;
+};
+
+/// Runs `participant` through every window of `scenario` over `endpoint` (a ParticipantLoop
+/// between waits), going back to a restart point whenever the endpoint says so; returns once the
+/// orchestrator says the run is complete.
 void RunParticipant(Participant& participant, ParticipantEndpoint& endpoint,
                     const Scenario& scenario);
 

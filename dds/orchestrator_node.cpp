@@ -46,10 +46,6 @@ struct Announcement {
   WriterId writer;  ///< the announcing process's DDS participant
 };
 
-std::string Describe(const std::string& host, std::int64_t pid) {
-  return fmt::format("{} pid {}", host, pid);
-}
-
 }  // namespace
 
 struct DdsOrchestrator::Impl final : OrchestratorEndpoint {
@@ -135,7 +131,7 @@ struct DdsOrchestrator::Impl final : OrchestratorEndpoint {
   void OnReady(const ReadyMsg& m) {
     std::lock_guard lock(mutex);
     if (!OursLocked(m.run_id())) return;
-    ready.insert({FromWire(m.role()), Describe(m.host().to_string(), m.pid())});
+    ready.insert({FromWire(m.role()), DescribeProcess(m.host().to_string(), m.pid())});
     ++events;
     changed.notify_all();
   }
@@ -215,7 +211,7 @@ struct DdsOrchestrator::Impl final : OrchestratorEndpoint {
   /// The joined participants whose state writer left before they were done (lock held).
   std::vector<Role> LostParticipants() const {
     std::vector<Role> lost;
-    for (const auto& [role, participant] : joined) {
+    for (const auto& [role, participant] : roster.joined()) {
       // A participant whose last sample is in has nothing more to give: its exit is no loss.
       const auto latest = latest_step.find(role);
       const bool finished = done.contains(role) ||
@@ -237,7 +233,7 @@ struct DdsOrchestrator::Impl final : OrchestratorEndpoint {
 
   /// "lost left_leg (host pid 12): it left or was silent ...; last complete trajectory row: ..."
   std::string LostMessage(Role lost) const {
-    const JoinedParticipant& p = joined.at(lost);
+    const JoinedParticipant& p = roster.joined().at(lost);
     const std::string last_row = complete_rows > 0
                                      ? fmt::format("step {} (t = {:.6g} s)", complete_rows - 1,
                                                    scenario.TimeAt(complete_rows - 1))
@@ -245,7 +241,7 @@ struct DdsOrchestrator::Impl final : OrchestratorEndpoint {
     return fmt::format(
         "lost {} ({}): it left or was silent for its {} ms lease (it exited or was killed); "
         "last complete trajectory row: {}",
-        RoleName(lost), Describe(p.host, p.pid), kParticipantLease.count(), last_row);
+        RoleName(lost), DescribeProcess(p.host, p.pid), kParticipantLease.count(), last_row);
   }
 
   void ThrowIfOver() const {
@@ -269,67 +265,48 @@ struct DdsOrchestrator::Impl final : OrchestratorEndpoint {
     ack_writer.Write(ack);
   }
 
-  /// Answers announces (lock NOT held). While joining, a refused participant fails the run;
-  /// once stepping, a late duplicate is only refused.
-  /// While rejoining, the roles whose replacement is accepted (every other role's announce is
-  /// refused, and the run goes on).
-  enum class Phase { kJoining, kStepping, kRejoining };
+  /// Announces are answered by the roster (runtime/roster.h; lock NOT held). While joining, a
+  /// refused participant fails the run; once stepping, a late duplicate is only refused; while
+  /// rejoining, the lost roles' replacements are accepted.
 
   /// A refusal during the run: said on stderr and kept for run.json.
   void RefuseLate(const Announcement& a, const std::string& reason) {
     Acknowledge(a, false, reason);
     fmt::print(stderr, "kneecosim-orchestrator: refused {} ({}): {}\n", RoleName(a.role),
-               Describe(a.host, a.pid), reason);
+               DescribeProcess(a.host, a.pid), reason);
     refused.push_back(
         {{"role", RoleName(a.role)}, {"host", a.host}, {"pid", a.pid}, {"reason", reason}});
   }
 
-  void HandleAnnouncements(std::deque<Announcement> pending, Phase phase) {
-    const bool joining = phase == Phase::kJoining;
+  void HandleAnnouncements(std::deque<Announcement> pending, RosterPhase phase) {
+    const bool joining = phase == RosterPhase::kJoining;
     std::optional<std::string> failure;
     for (const Announcement& a : pending) {
-      const std::string who = fmt::format("{} ({})", RoleName(a.role), Describe(a.host, a.pid));
-      if (a.protocol_version != kProtocolVersion || a.build_id != BuildId()) {
-        const std::string reason = fmt::format(
-            "{} speaks protocol {} (build {}), the orchestrator of run {} protocol {} (build {})",
-            who, a.protocol_version, a.build_id, options.run_id, kProtocolVersion, BuildId());
-        if (joining) {
-          Acknowledge(a, false, reason);
-          if (!failure) failure = reason;
-        } else {
-          RefuseLate(a, reason);
+      const RosterAnswer answer = roster.Answer(
+          {a.role, a.host, a.pid, a.protocol_version, a.build_id}, phase, Clock::now());
+      switch (answer.kind) {
+        case RosterAnswer::Kind::kAccepted: {
+          {
+            std::lock_guard lock(mutex);
+            accepted_writers[a.role] = a.writer;
+            last_accept = Clock::now();
+          }
+          Acknowledge(a, true, "");
+          break;
         }
-        continue;
-      }
-      const auto it = joined.find(a.role);
-      if (it == joined.end() && (joining || phase == Phase::kRejoining)) {
-        joined.emplace(a.role, JoinedParticipant{a.role, a.host, a.pid});
-        {
-          std::lock_guard lock(mutex);
-          accepted_writers[a.role] = a.writer;
-          last_accept = Clock::now();
-        }
-        Acknowledge(a, true, "");
-      } else if (it != joined.end() && it->second.host == a.host && it->second.pid == a.pid) {
-        Acknowledge(a, true, "");  // a resend crossed our acknowledgement
-      } else {
-        const std::string first =
-            it == joined.end() ? "none" : Describe(it->second.host, it->second.pid);
-        const std::string reason =
-            fmt::format("two {} participants for run {}: {} and {}; exactly one per role",
-                        RoleName(a.role), options.run_id, first, Describe(a.host, a.pid));
-        if (joining) {
-          Acknowledge(a, false, reason);
-          if (!failure) failure = reason + "; the run does not start";
-        } else if (options.restarts > 0 &&
-                   Clock::now() < first_heard.try_emplace({a.role, a.host, a.pid}, Clock::now())
-                                          .first->second +
-                                      kReplacementGrace) {
-          // Maybe the replacement of a participant that died a moment ago, before its lease
-          // ran out: not answered yet; it announces again and is taken once the loss is seen.
-        } else {
-          RefuseLate(a, reason + "; the run goes on with the first");
-        }
+        case RosterAnswer::Kind::kAcceptedAgain:
+          Acknowledge(a, true, "");  // a resend crossed our acknowledgement
+          break;
+        case RosterAnswer::Kind::kNotYet:
+          break;  // it announces again
+        case RosterAnswer::Kind::kRefused:
+          if (joining) {
+            Acknowledge(a, false, answer.reason);
+            if (!failure) failure = answer.failure;
+          } else {
+            RefuseLate(a, answer.reason);
+          }
+          break;
       }
     }
     if (failure) throw ProtocolError(*failure);
@@ -339,10 +316,10 @@ struct DdsOrchestrator::Impl final : OrchestratorEndpoint {
   std::string JoinMissing() const {
     std::vector<std::string> missing, not_ready;
     for (const Role role : kAllRoles) {
-      const auto it = joined.find(role);
-      if (it == joined.end()) {
+      const auto it = roster.joined().find(role);
+      if (it == roster.joined().end()) {
         missing.push_back(RoleName(role));
-      } else if (!ready.contains({role, Describe(it->second.host, it->second.pid)})) {
+      } else if (!ready.contains({role, DescribeProcess(it->second.host, it->second.pid)})) {
         not_ready.push_back(RoleName(role));
       }
     }
@@ -381,7 +358,7 @@ struct DdsOrchestrator::Impl final : OrchestratorEndpoint {
       pending.swap(announces);
       if (!pending.empty()) {
         lock.unlock();
-        HandleAnnouncements(std::move(pending), Phase::kJoining);
+        HandleAnnouncements(std::move(pending), RosterPhase::kJoining);
         lock.lock();
         continue;
       }
@@ -408,12 +385,12 @@ struct DdsOrchestrator::Impl final : OrchestratorEndpoint {
       }
     }
     std::vector<JoinedParticipant> participants;
-    for (const Role role : kAllRoles) participants.push_back(joined.at(role));
+    for (const Role role : kAllRoles) participants.push_back(roster.joined().at(role));
     return participants;
   }
 
   /// The roster of the current epoch (lock NOT held).
-  std::array<WriterId, 3> Roster() {
+  std::array<WriterId, 3> RosterWriters() {
     std::lock_guard lock(mutex);
     std::array<WriterId, 3> roster{};
     for (const Role role : kAllRoles)
@@ -448,7 +425,7 @@ struct DdsOrchestrator::Impl final : OrchestratorEndpoint {
       latest_step.clear();
       done.clear();
     }
-    ToWire(point, options.run_id, new_epoch, Roster(), rollback_message);
+    ToWire(point, options.run_id, new_epoch, RosterWriters(), rollback_message);
     rollback_writer.Write(rollback_message);
   }
 
@@ -475,19 +452,14 @@ struct DdsOrchestrator::Impl final : OrchestratorEndpoint {
     std::vector<Replaced> replaced;
     const auto take = [&](const std::vector<Role>& roles) {
       for (const Role role : roles) {
-        if (restarts_used >= options.restarts) {
-          throw ProtocolError(fmt::format(
-              "{}; it was not replaced: {} of {} restarts used (--restarts); run {} stopped",
-              LostMessage(role), restarts_used, options.restarts, options.run_id));
-        }
-        ++restarts_used;
         const std::string loss = LostMessage(role);
+        const JoinedParticipant before = roster.Lose(role, loss);  // throws: no restart left
         fmt::print(stderr,
                    "kneecosim-orchestrator: {}; waiting up to {} s for a new {} (restart {} of "
                    "{})\n",
-                   loss, options.rejoin_timeout_s, RoleName(role), restarts_used, options.restarts);
-        replaced.push_back({role, joined.at(role), loss, accepted_writers.at(role)});
-        joined.erase(role);
+                   loss, options.rejoin_timeout_s, RoleName(role), roster.restarts_used(),
+                   options.restarts);
+        replaced.push_back({role, before, loss, accepted_writers.at(role)});
       }
     };
     take(lost);
@@ -499,7 +471,7 @@ struct DdsOrchestrator::Impl final : OrchestratorEndpoint {
       pending.swap(announces);
       if (!pending.empty()) {
         lock.unlock();
-        HandleAnnouncements(std::move(pending), Phase::kRejoining);
+        HandleAnnouncements(std::move(pending), RosterPhase::kRejoining);
         lock.lock();
         continue;
       }
@@ -513,14 +485,14 @@ struct DdsOrchestrator::Impl final : OrchestratorEndpoint {
       // A lost process that was only silent (stopped, starved of CPU) and is back before a
       // replacement came takes its own place: it rolls back like everyone else.
       for (const Replaced& r : replaced) {
-        if (joined.contains(r.role)) continue;
+        if (roster.joined().contains(r.role)) continue;
         const ParticipantId& process = accepted_writers.at(r.role);
         const bool back = r.role == Role::kCrank ? crank_reader.MatchedWith(process)
                                                  : LegReader(r.role)->MatchedWith(process);
         if (back && process == r.writer) {
           fmt::print(stderr, "kneecosim-orchestrator: {} ({}) is back: it takes its own place\n",
-                     RoleName(r.role), Describe(r.before.host, r.before.pid));
-          joined.emplace(r.role, r.before);
+                     RoleName(r.role), DescribeProcess(r.before.host, r.before.pid));
+          roster.TakeBack(r.before);
           last_accept = Clock::now();
         }
       }
@@ -548,7 +520,7 @@ struct DdsOrchestrator::Impl final : OrchestratorEndpoint {
     const double seconds = std::chrono::duration<double>(Clock::now() - detected).count();
     if (!extra.contains("restarts")) extra["restarts"] = nlohmann::ordered_json::array();
     for (const Replaced& r : replaced) {
-      const JoinedParticipant& after = joined.at(r.role);
+      const JoinedParticipant& after = roster.joined().at(r.role);
       extra["restarts"].push_back({{"role", RoleName(r.role)},
                                    {"host_before", r.before.host},
                                    {"pid_before", r.before.pid},
@@ -564,7 +536,7 @@ struct DdsOrchestrator::Impl final : OrchestratorEndpoint {
       fmt::print(stderr,
                  "kneecosim-orchestrator: {} replaced by {}: every participant rolled back to "
                  "step {} ({:.2f} s after the loss)\n",
-                 RoleName(r.role), Describe(after.host, after.pid),
+                 RoleName(r.role), DescribeProcess(after.host, after.pid),
                  std::max<std::int64_t>(point.step, 0), seconds);
     }
     lock.lock();
@@ -594,7 +566,7 @@ struct DdsOrchestrator::Impl final : OrchestratorEndpoint {
     std::deque<Announcement> pending;
     pending.swap(announces);
     lock.unlock();
-    if (!pending.empty()) HandleAnnouncements(std::move(pending), Phase::kStepping);
+    if (!pending.empty()) HandleAnnouncements(std::move(pending), RosterPhase::kStepping);
     return timed_out && arrived.empty() ? EndpointWake::kDeadline : EndpointWake::kChanged;
   }
 
@@ -668,13 +640,11 @@ struct DdsOrchestrator::Impl final : OrchestratorEndpoint {
   const DdsOptions options;
   const Scenario scenario;
   const std::int64_t grant_lead;
-  std::map<Role, JoinedParticipant> joined;  // main thread only
-  std::int64_t grants = 0;                   // main thread only
-  std::int32_t join_epoch = 0;               // main thread only: the epoch acknowledgements name
-  int restarts_used = 0;                     // main thread only
+  Roster roster{options.run_id, kProtocolVersion, BuildId(), options.restarts,
+                kReplacementGrace};  // main thread only
+  std::int64_t grants = 0;           // main thread only
+  std::int32_t join_epoch = 0;       // main thread only: the epoch acknowledgements name
   nlohmann::ordered_json refused = nlohmann::ordered_json::array();  // main thread only
-  /// When each process announcing a role already taken was first heard (main thread only).
-  std::map<std::tuple<Role, std::string, std::int64_t>, Clock::time_point> first_heard;
   RollbackMsg rollback_message;             // main thread only (reused: up to 180 kB)
   nlohmann::ordered_json* extra = nullptr;  // main thread only: run.json's fields of Step
 
@@ -750,7 +720,9 @@ std::vector<std::string> DdsOrchestrator::Addresses(const JoinedParticipant& par
 
 std::vector<JoinedParticipant> DdsOrchestrator::Participants() const {
   std::vector<JoinedParticipant> participants;
-  for (const auto& [role, participant] : impl_->joined) participants.push_back(participant);
+  for (const auto& [role, participant] : impl_->roster.joined()) {
+    participants.push_back(participant);
+  }
   return participants;
 }
 

@@ -16,16 +16,10 @@
 
 #include "dds/dds_options.h"
 #include "runtime/lockstep.h"
+#include "runtime/roster.h"
 #include "runtime/scenario.h"
 
 namespace kneecosim {
-
-/// A participant that joined the run.
-struct JoinedParticipant {
-  Role role;
-  std::string host;
-  std::int64_t pid;
-};
 
 /// Counters for run.json.
 /// State samples a participant ignored (reported in its done message).

@@ -19,6 +19,7 @@
 #include "runtime/inprocess_bus.h"
 #include "runtime/lockstep.h"
 #include "runtime/orchestrator_loop.h"
+#include "runtime/roster.h"
 #include "runtime/waveform.h"
 #include "runtime/window_driver.h"
 
@@ -473,6 +474,54 @@ TEST(RunOrchestrator, ALostParticipantIsReplacedFromTheNewestRestartPoint) {
   EXPECT_EQ(endpoint.replaced_at, std::vector<std::int64_t>{200});
   EXPECT_EQ(rows.size(), static_cast<std::size_t>(s.StepCount() + 1));
   EXPECT_EQ(rows.at(200), 1);  // the restart point's row is not sent again
+}
+
+// ---- The roster
+
+TEST(Roster, OneProcessPerRoleOfThisBuildAndAReplacementWithinTheBudget) {
+  using Kind = RosterAnswer::Kind;
+  const auto now = std::chrono::steady_clock::now();
+  const std::chrono::milliseconds grace(2500);
+  Roster roster("r1", 3, "build-a", 1, grace);
+  EXPECT_EQ(roster.Answer({Role::kLeftLeg, "h", 1, 3, "build-a"}, RosterPhase::kJoining, now).kind,
+            Kind::kAccepted);
+  EXPECT_EQ(roster.Answer({Role::kLeftLeg, "h", 1, 3, "build-a"}, RosterPhase::kJoining, now).kind,
+            Kind::kAcceptedAgain);
+  const RosterAnswer other_build =
+      roster.Answer({Role::kCrank, "h", 2, 3, "build-b"}, RosterPhase::kJoining, now);
+  EXPECT_EQ(other_build.kind, Kind::kRefused);
+  EXPECT_NE(other_build.failure.find("crank (h pid 2) speaks protocol 3 (build build-b)"),
+            std::string::npos)
+      << other_build.failure;
+  const RosterAnswer twice =
+      roster.Answer({Role::kLeftLeg, "h", 9, 3, "build-a"}, RosterPhase::kJoining, now);
+  EXPECT_EQ(twice.kind, Kind::kRefused);
+  EXPECT_EQ(twice.failure,
+            "two left_leg participants for run r1: h pid 1 and h pid 9; exactly one per role; the "
+            "run does not start");
+  EXPECT_EQ(roster.Missing(), (std::vector<Role>{Role::kRightLeg, Role::kCrank}));
+  // During the run a second process waits out the grace (it may be a replacement), then is
+  // refused and the run goes on.
+  EXPECT_EQ(roster.Answer({Role::kLeftLeg, "h", 9, 3, "build-a"}, RosterPhase::kStepping, now).kind,
+            Kind::kNotYet);
+  const RosterAnswer late =
+      roster.Answer({Role::kLeftLeg, "h", 9, 3, "build-a"}, RosterPhase::kStepping, now + grace);
+  EXPECT_EQ(late.kind, Kind::kRefused);
+  EXPECT_TRUE(late.failure.empty());
+  EXPECT_NE(late.reason.find("the run goes on with the first"), std::string::npos);
+  // One restart: the first loss is replaced, the second is not.
+  EXPECT_EQ(roster.Lose(Role::kLeftLeg, "lost left_leg").pid, 1);
+  EXPECT_EQ(
+      roster.Answer({Role::kLeftLeg, "h", 9, 3, "build-a"}, RosterPhase::kRejoining, now).kind,
+      Kind::kAccepted);
+  try {
+    roster.Lose(Role::kLeftLeg, "lost left_leg again");
+    FAIL() << "a second restart";
+  } catch (const ProtocolError& error) {
+    EXPECT_EQ(std::string(error.what()),
+              "lost left_leg again; it was not replaced: 1 of 1 restarts used (--restarts); run "
+              "r1 stopped");
+  }
 }
 
 // ---- The in-process bus

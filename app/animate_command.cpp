@@ -10,9 +10,9 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "dds/dds_cli.h"
 #include "model/errors.h"
 #include "orchestrator/output.h"
+#include "process/dds_cli.h"
 
 namespace kneecosim {
 namespace {

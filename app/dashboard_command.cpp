@@ -19,11 +19,11 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "dds/dashboard_observer.h"
-#include "dds/dds_cli.h"
 #include "dds/dds_options.h"
-#include "dds/signal_watcher.h"
 #include "model/errors.h"
+#include "process/dds_cli.h"
+#include "process/signals.h"
+#include "watch/dashboard_observer.h"
 
 #ifndef KNEECOSIM_WEB_DIR
 #error "KNEECOSIM_WEB_DIR must name the folder with the dashboard's page (app/CMakeLists.txt)"
@@ -316,12 +316,12 @@ int RunDashboard(const DashboardOptions& options) {
                web_dir.string());
   }
 
-  SignalWatcher signals;  // before any thread starts: they all inherit the blocked signals
+  InstallStopSignalHandlers();
   DashboardServer server(web_dir, options.plot_every);
   // The port before the DDS participant: a bad port or one in use joins nobody's domain.
   const int bound = server.Bind(options.bind, port);
   DashboardObserver observer(dds);
-  signals.SetHandler([&](int) {
+  const StopSubscription stop([&](int) {
     observer.Close();
     server.Stop();
   });

@@ -2,12 +2,15 @@
 
 #include "app/inspect_commands.h"
 
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
 #include <memory>
 #include <string>
 
-#include "dds/dds_cli.h"
 #include "dds/dds_options.h"
-#include "dds/inspect.h"
+#include "process/dds_cli.h"
+#include "watch/inspect.h"
 
 namespace kneecosim {
 namespace {
@@ -85,7 +88,8 @@ void AddInspectCommands(CLI::App& app, std::function<int()>& action) {
       "echo",
       "Print the samples of a kneecosim topic as they arrive, one line per point (a waveform "
       "sample of a window of 100 steps: 100 lines) (passive)");
-  echo->add_option("topic", options->echo.topic, "Topic, e.g. kneecosim/left_leg/state")
+  echo->add_option("topic", options->echo.topic,
+                   fmt::format("Topic: {}", fmt::join(inspect::ProjectTopicNames(), ", ")))
       ->required();
   AddCommonOptions(echo, options->common, true);
   echo->add_option("--count", options->echo.count,
@@ -108,7 +112,9 @@ void AddInspectCommands(CLI::App& app, std::function<int()>& action) {
 
   CLI::App* hz = app.add_subcommand(
       "hz", "Sample rate of a kneecosim topic and the spread of its inter-arrival times");
-  hz->add_option("topic", options->hz.topic, "Topic, e.g. kneecosim/crank/state")->required();
+  hz->add_option("topic", options->hz.topic,
+                 fmt::format("Topic: {}", fmt::join(inspect::ProjectTopicNames(), ", ")))
+      ->required();
   AddCommonOptions(hz, options->common, true);
   hz->add_option("--window", options->hz.window_s,
                  "Moving window and print period in seconds (default 1)")

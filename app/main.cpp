@@ -21,7 +21,6 @@
 #include "app/scenarios_command.h"
 #include "app/security_command.h"
 #include "config/scenario_loader.h"
-#include "dds/dds_cli.h"
 #include "dds/dds_options.h"
 #include "dds/discovery_server.h"
 #include "model/errors.h"
@@ -30,8 +29,9 @@
 #include "orchestrator/output.h"
 #include "orchestrator/resume.h"
 #include "orchestrator/run_recorder.h"
-#include "orchestrator/stop_signals.h"
 #include "orchestrator/sweep.h"
+#include "process/dds_cli.h"
+#include "process/signals.h"
 
 namespace fs = std::filesystem;
 using namespace kneecosim;

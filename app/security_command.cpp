@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "dds/dds_cli.h"
+#include "process/dds_cli.h"
 #include "security/security.h"
 
 namespace kneecosim {

@@ -1,9 +1,9 @@
-// kneecosim-crank: the crank as its own process over DDS (dds/participant_main.h).
+// kneecosim-crank: the crank as its own process over DDS (process/participant_main.h).
 
 #include <memory>
 
 #include "crank/crank_participant.h"
-#include "dds/participant_main.h"
+#include "process/participant_main.h"
 
 int main(int argc, char** argv) {
   using namespace kneecosim;

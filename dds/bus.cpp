@@ -60,16 +60,39 @@ std::string ProcessKey(const std::string& host, std::int64_t pid) {
 
 }  // namespace
 
-const char* StateTopic(Role role) {
+TopicId StateTopic(Role role) {
   switch (role) {
     case Role::kLeftLeg:
-      return kLeftLegStateTopic;
+      return TopicId::kLeftLegState;
     case Role::kRightLeg:
-      return kRightLegStateTopic;
+      return TopicId::kRightLegState;
     case Role::kCrank:
-      return kCrankStateTopic;
+      return TopicId::kCrankState;
   }
-  return kCrankStateTopic;
+  return TopicId::kCrankState;
+}
+
+namespace {
+
+/// "left_leg" for kLeftLeg: the name of the one process in `process`.
+std::string ProcessName(ProcessSet process) {
+  for (std::size_t i = 0; i < topics::kProcessNames.size(); ++i) {
+    if (process == (1u << i)) return std::string(topics::kProcessNames[i]);
+  }
+  return "process";
+}
+
+}  // namespace
+
+void Domain::CheckAllowed(const topics::Topic& topic, bool writer) const {
+  if (((writer ? topic.writers : topic.readers) & process_) != 0) return;
+  throw ProtocolError(fmt::format("DDS: the {} may not {} {} (the topic table, dds/topics.h)",
+                                  ProcessName(process_), writer ? "write" : "read", topic.name));
+}
+
+Domain::Domain(const DdsOptions& options, ProcessSet process)
+    : Domain(options, "kneecosim-" + ProcessName(process)) {
+  process_ = process;
 }
 
 Domain::Domain(const DdsOptions& options, const std::string& participant_name)

@@ -26,6 +26,7 @@
 #include <string>
 
 #include "dds/dds_options.h"
+#include "dds/topics.h"
 #include "idl/kneecosimPubSubTypes.h"
 #include "model/errors.h"
 #include "runtime/messages.h"
@@ -37,22 +38,13 @@ namespace kneecosim::dds_internal {
 namespace fdds = eprosima::fastdds::dds;
 using ReturnCode_t = eprosima::fastrtps::types::ReturnCode_t;
 
-/// Topic names (README.md, "Over DDS").
-inline constexpr const char* kAnnounceTopic = "kneecosim/announce";
-inline constexpr const char* kAnnounceAckTopic = "kneecosim/announce_ack";
-inline constexpr const char* kConfigTopic = "kneecosim/config";
-inline constexpr const char* kReadyTopic = "kneecosim/ready";
-inline constexpr const char* kGrantTopic = "kneecosim/grant";
-inline constexpr const char* kLeftLegStateTopic = "kneecosim/left_leg/state";
-inline constexpr const char* kRightLegStateTopic = "kneecosim/right_leg/state";
-inline constexpr const char* kCrankStateTopic = "kneecosim/crank/state";
-inline constexpr const char* kDoneTopic = "kneecosim/done";
-inline constexpr const char* kAbortTopic = "kneecosim/abort";
-inline constexpr const char* kRollbackTopic = "kneecosim/rollback";
+using topics::EndpointQos;
+using topics::ProcessSet;
+using topics::TopicId;
 
 /// The state topic a role writes: its waveforms (read by the other participants and the
 /// orchestrator).
-const char* StateTopic(Role role);
+TopicId StateTopic(Role role);
 
 /// Most points in one waveform sample (the bound of the IDL sequences): a window of
 /// kMaxWindowSteps, or the left leg's history of tau / h + 1 samples.
@@ -66,28 +58,6 @@ static_assert(kMaxWaveformPoints >= static_cast<std::size_t>(kMaxWindowSteps));
 /// message from the process renews the lease too, and a running participant sends one every step).
 inline constexpr std::chrono::milliseconds kParticipantLease{750};
 inline constexpr std::chrono::milliseconds kParticipantAnnouncement{150};
-
-/// The QoS of one topic's writers and readers. Always RELIABLE.
-struct EndpointQos {
-  bool transient_local = false;  ///< else VOLATILE
-  int keep_last_depth = 0;       ///< 0: KEEP_ALL
-};
-/// State and record topics: every sample of every step must arrive, none overwritten (KEEP_ALL);
-/// volatile because nobody publishes state before every reader has matched.
-inline constexpr EndpointQos kStateQos{false, 0};
-/// Run configuration: durable so that start order does not matter.
-inline constexpr EndpointQos kConfigQos{true, 1};
-/// Grant: only the latest counts; durable (its writer leaving is how participants notice a lost
-/// orchestrator).
-inline constexpr EndpointQos kGrantQos{true, 1};
-/// Announce, ack, ready: resent until answered, so a lost one costs a resend period only.
-inline constexpr EndpointQos kHandshakeQos{false, 16};
-/// Done: one per participant, durable.
-inline constexpr EndpointQos kDoneQos{true, 1};
-/// Abort: every one delivered.
-inline constexpr EndpointQos kAbortQos{false, 0};
-/// Rollback: only the latest counts; durable, so that a replacement that matches late has it.
-inline constexpr EndpointQos kRollbackQos{true, 1};
 
 /// The GUID prefix of a DDS entity: the DomainParticipant (one per process) it belongs to. Fast
 /// DDS's instance handle of a publication or subscription is the entity's GUID (prefix, then
@@ -136,6 +106,10 @@ class MatchedPeers {
 /// DdsOptions::transport, and the topics created on demand. Deletes everything it created.
 class Domain {
  public:
+  /// The participant of a kneecosim process ("kneecosim-<process>"): its endpoints are those
+  /// the topic table gives `process` (dds/topics.h).
+  Domain(const DdsOptions& options, ProcessSet process);
+  /// A participant named `participant_name` that is none of the table's processes (tests).
   Domain(const DdsOptions& options, const std::string& participant_name);
   ~Domain();
   Domain(const Domain&) = delete;
@@ -165,6 +139,10 @@ class Domain {
   fdds::DataWriterQos WriterQos(const EndpointQos& qos) const;
   fdds::DataReaderQos ReaderQos(const EndpointQos& qos) const;
   int domain_id() const { return domain_id_; }
+  /// Which process of the topic table this participant is (kNobody: none).
+  ProcessSet process() const { return process_; }
+  /// Throws ProtocolError unless the topic table lets this process write (or read) `topic`.
+  void CheckAllowed(const topics::Topic& topic, bool writer) const;
   /// This process's DDS participant (the GUID prefix of every entity it creates).
   ParticipantId participant_id() const;
 
@@ -191,6 +169,7 @@ class Domain {
   };
 
   int domain_id_;
+  ProcessSet process_ = topics::kNobody;
   DdsTransport transport_;
   std::string identity_;  ///< the certificate's identity, with security
   /// Security on: data-sharing off (it would bypass the encryption of RTPS messages).
@@ -212,6 +191,10 @@ class Writer final : public fdds::DataWriterListener {
  public:
   using Message = typename PubSubType::type;
 
+  /// A writer of table topic `id`, with its name and QoS; throws ProtocolError if the table does
+  /// not let the domain's process write it.
+  Writer(Domain& domain, TopicId id, std::function<void()> on_change = {})
+      : Writer(domain, Allowed(domain, id).name, topics::TopicOf(id).qos, std::move(on_change)) {}
   Writer(Domain& domain, const std::string& topic, const EndpointQos& qos,
          std::function<void()> on_change = {})
       : domain_(domain), topic_(topic), on_change_(std::move(on_change)) {
@@ -252,6 +235,11 @@ class Writer final : public fdds::DataWriterListener {
   }
 
  private:
+  static const topics::Topic& Allowed(const Domain& domain, TopicId id) {
+    domain.CheckAllowed(topics::TopicOf(id), true);
+    return topics::TopicOf(id);
+  }
+
   Domain& domain_;
   std::string topic_;
   std::function<void()> on_change_;
@@ -271,6 +259,16 @@ class Reader final : public fdds::DataReaderListener {
  public:
   using Message = typename PubSubType::type;
 
+  /// A reader of table topic `id`, with its name and QoS; throws ProtocolError if the table does
+  /// not let the domain's process read it.
+  Reader(Domain& domain, TopicId id, std::function<void(const Message&)> on_sample,
+         std::function<void()> on_change = {})
+      : Reader(domain, Allowed(domain, id).name, topics::TopicOf(id).qos, std::move(on_sample),
+               std::move(on_change)) {}
+  Reader(Domain& domain, TopicId id, std::function<void(const Message&, const WriterId&)> on_sample,
+         std::function<void()> on_change = {})
+      : Reader(domain, Allowed(domain, id).name, topics::TopicOf(id).qos, std::move(on_sample),
+               std::move(on_change)) {}
   Reader(Domain& domain, const std::string& topic, const EndpointQos& qos,
          std::function<void(const Message&)> on_sample, std::function<void()> on_change = {})
       : Reader(
@@ -320,6 +318,11 @@ class Reader final : public fdds::DataReaderListener {
   }
 
  private:
+  static const topics::Topic& Allowed(const Domain& domain, TopicId id) {
+    domain.CheckAllowed(topics::TopicOf(id), false);
+    return topics::TopicOf(id);
+  }
+
   Domain& domain_;
   std::string topic_;
   std::function<void(const Message&, const WriterId&)> on_sample_;

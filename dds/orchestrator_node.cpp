@@ -53,14 +53,14 @@ struct DdsOrchestrator::Impl final : OrchestratorEndpoint {
       : options(options_in),
         scenario(scenario_in),
         grant_lead(window),
-        domain(options, "kneecosim-orchestrator"),
-        config_writer(domain, kConfigTopic, kConfigQos),
-        ack_writer(domain, kAnnounceAckTopic, kHandshakeQos, Notifier()),
-        grant_writer(domain, kGrantTopic, kGrantQos, Notifier()),
-        abort_writer(domain, kAbortTopic, kAbortQos),
-        rollback_writer(domain, kRollbackTopic, kRollbackQos),
+        domain(options, topics::kOrchestrator),
+        config_writer(domain, TopicId::kConfig),
+        ack_writer(domain, TopicId::kAnnounceAck, Notifier()),
+        grant_writer(domain, TopicId::kGrant, Notifier()),
+        abort_writer(domain, TopicId::kAbort),
+        rollback_writer(domain, TopicId::kRollback),
         announce_reader(
-            domain, kAnnounceTopic, kHandshakeQos,
+            domain, TopicId::kAnnounce,
             [this](const AnnounceMsg& m, const WriterId& w) { OnAnnounce(m, w); },
             [this] {
               std::lock_guard lock(mutex);
@@ -68,17 +68,17 @@ struct DdsOrchestrator::Impl final : OrchestratorEndpoint {
               ++events;
               changed.notify_all();
             }),
-        ready_reader(domain, kReadyTopic, kHandshakeQos, [this](const ReadyMsg& m) { OnReady(m); }),
-        done_reader(domain, kDoneTopic, kDoneQos, [this](const StepDoneMsg& m) { OnDone(m); }),
-        abort_reader(domain, kAbortTopic, kAbortQos, [this](const AbortMsg& m) { OnAbort(m); }),
+        ready_reader(domain, TopicId::kReady, [this](const ReadyMsg& m) { OnReady(m); }),
+        done_reader(domain, TopicId::kDone, [this](const StepDoneMsg& m) { OnDone(m); }),
+        abort_reader(domain, TopicId::kAbort, [this](const AbortMsg& m) { OnAbort(m); }),
         left_reader(
-            domain, kLeftLegStateTopic, kStateQos,
+            domain, TopicId::kLeftLegState,
             [this](const LegWaveformMsg& m, const WriterId& w) { OnRecord(m, w); }, Notifier()),
         right_reader(
-            domain, kRightLegStateTopic, kStateQos,
+            domain, TopicId::kRightLegState,
             [this](const LegWaveformMsg& m, const WriterId& w) { OnRecord(m, w); }, Notifier()),
         crank_reader(
-            domain, kCrankStateTopic, kStateQos,
+            domain, TopicId::kCrankState,
             [this](const CrankWaveformMsg& m, const WriterId& w) { OnRecord(m, w); }, Notifier()) {
     RunConfigMsg config;
     SetRunId(config.run_id(), options.run_id);
@@ -328,10 +328,12 @@ struct DdsOrchestrator::Impl final : OrchestratorEndpoint {
     for (const Role role : kAllRoles) {
       const int matched =
           role == Role::kCrank ? crank_reader.matched() : LegReader(role)->matched();
-      if (matched < 1) return fmt::format("reader of {} has no writer", StateTopic(role));
+      if (matched < 1)
+        return fmt::format("reader of {} has no writer", topics::TopicName(StateTopic(role)));
     }
     if (grant_writer.matched() < 3) {
-      return fmt::format("writer of {} has {} of 3 readers", kGrantTopic, grant_writer.matched());
+      return fmt::format("writer of {} has {} of 3 readers", topics::TopicName(TopicId::kGrant),
+                         grant_writer.matched());
     }
     // Counts can be met by an observer or another run's process: each joined process's own
     // endpoints must be among them.
@@ -340,10 +342,12 @@ struct DdsOrchestrator::Impl final : OrchestratorEndpoint {
       const bool record_matched = role == Role::kCrank ? crank_reader.MatchedWith(process)
                                                        : LegReader(role)->MatchedWith(process);
       if (!record_matched) {
-        return fmt::format("reader of {} has not matched the {}", StateTopic(role), RoleName(role));
+        return fmt::format("reader of {} has not matched the {}",
+                           topics::TopicName(StateTopic(role)), RoleName(role));
       }
       if (!grant_writer.MatchedWith(process)) {
-        return fmt::format("writer of {} has not matched the {}", kGrantTopic, RoleName(role));
+        return fmt::format("writer of {} has not matched the {}",
+                           topics::TopicName(TopicId::kGrant), RoleName(role));
       }
     }
     return "";

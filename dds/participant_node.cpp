@@ -54,6 +54,19 @@ struct ReceivedConfig {
 
 /// Every other role: a participant reads the waveforms of both others (their samples, or only
 /// their residuals, for the convergence decision), and both read its own.
+/// The topic table's process of a role.
+ProcessSet ProcessOf(Role role) {
+  switch (role) {
+    case Role::kLeftLeg:
+      return topics::kLeftLeg;
+    case Role::kRightLeg:
+      return topics::kRightLeg;
+    case Role::kCrank:
+      return topics::kCrank;
+  }
+  return topics::kNobody;
+}
+
 std::vector<Role> OtherRoles(Role role) {
   std::vector<Role> others;
   for (const Role other : kAllRoles) {
@@ -81,29 +94,27 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
         options(options_in),
         host(LocalHostName()),
         pid(getpid()),
-        domain(options, "kneecosim-" + RoleName(role)),
-        announce_writer(domain, kAnnounceTopic, kHandshakeQos),
-        ready_writer(domain, kReadyTopic, kHandshakeQos, Notifier()),
-        done_writer(domain, kDoneTopic, kDoneQos),
-        abort_writer(domain, kAbortTopic, kAbortQos),
-        ack_reader(domain, kAnnounceAckTopic, kHandshakeQos,
+        domain(options, ProcessOf(role)),
+        announce_writer(domain, TopicId::kAnnounce),
+        ready_writer(domain, TopicId::kReady, Notifier()),
+        done_writer(domain, TopicId::kDone),
+        abort_writer(domain, TopicId::kAbort),
+        ack_reader(domain, TopicId::kAnnounceAck,
                    [this](const AnnounceAckMsg& m, const WriterId& writer) { OnAck(m, writer); }),
-        config_reader(domain, kConfigTopic, kConfigQos,
-                      [this](const RunConfigMsg& m) { OnConfig(m); }),
+        config_reader(domain, TopicId::kConfig, [this](const RunConfigMsg& m) { OnConfig(m); }),
         grant_reader(
-            domain, kGrantTopic, kGrantQos, [this](const StepGrantMsg& m) { OnGrant(m); },
-            Notifier()),
-        abort_reader(domain, kAbortTopic, kAbortQos, [this](const AbortMsg& m) { OnAbort(m); }),
+            domain, TopicId::kGrant, [this](const StepGrantMsg& m) { OnGrant(m); }, Notifier()),
+        abort_reader(domain, TopicId::kAbort, [this](const AbortMsg& m) { OnAbort(m); }),
         rollback_reader(
-            domain, kRollbackTopic, kRollbackQos,
+            domain, TopicId::kRollback,
             [this](const RollbackMsg& m, const WriterId& writer) { OnRollback(m, writer); },
             Notifier()) {
     if (role == Role::kCrank) {
       crank_writer = std::make_unique<Writer<CrankWaveformMsgPubSubType>>(domain, StateTopic(role),
-                                                                          kStateQos, Notifier());
+                                                                          Notifier());
     } else {
-      leg_writer = std::make_unique<Writer<LegWaveformMsgPubSubType>>(domain, StateTopic(role),
-                                                                      kStateQos, Notifier());
+      leg_writer =
+          std::make_unique<Writer<LegWaveformMsgPubSubType>>(domain, StateTopic(role), Notifier());
     }
   }
 
@@ -115,14 +126,14 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
     for (const Role input : plan->HeardRoles(role)) {
       if (input == Role::kCrank) {
         crank_reader = std::make_unique<Reader<CrankWaveformMsgPubSubType>>(
-            domain, StateTopic(input), kStateQos,
+            domain, StateTopic(input),
             [this](const CrankWaveformMsg& m, const WriterId& writer) {
               OnState(GetRunId(m.run_id()), m, writer);
             },
             Notifier());
       } else {
         leg_readers[input] = std::make_unique<Reader<LegWaveformMsgPubSubType>>(
-            domain, StateTopic(input), kStateQos,
+            domain, StateTopic(input),
             [this](const LegWaveformMsg& m, const WriterId& writer) {
               OnState(GetRunId(m.run_id()), m, writer);
             },
@@ -348,8 +359,8 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
     const int expected = static_cast<int>(Readers().size()) + 1;
     const int state_readers = leg_writer ? leg_writer->matched() : crank_writer->matched();
     if (state_readers < expected) {
-      return fmt::format("writer of {} has {} of {} readers", StateTopic(role), state_readers,
-                         expected);
+      return fmt::format("writer of {} has {} of {} readers", topics::TopicName(StateTopic(role)),
+                         state_readers, expected);
     }
     if (crank_reader && crank_reader->matched() < 1) {
       return fmt::format("reader of {} has no writer", crank_reader->topic());
@@ -357,27 +368,33 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
     for (const auto& [input, reader] : leg_readers) {
       if (reader->matched() < 1) return fmt::format("reader of {} has no writer", reader->topic());
     }
-    if (grant_reader.matched() < 1) return fmt::format("reader of {} has no writer", kGrantTopic);
+    if (grant_reader.matched() < 1)
+      return fmt::format("reader of {} has no writer", topics::TopicName(TopicId::kGrant));
     if (rollback_reader.matched() < 1) {
-      return fmt::format("reader of {} has no writer", kRollbackTopic);
+      return fmt::format("reader of {} has no writer", topics::TopicName(TopicId::kRollback));
     }
-    if (ready_writer.matched() < 1) return fmt::format("writer of {} has no reader", kReadyTopic);
+    if (ready_writer.matched() < 1)
+      return fmt::format("writer of {} has no reader", topics::TopicName(TopicId::kReady));
     // Counts can be met by an observer or by another run's orchestrator on the domain: the
     // endpoints towards the orchestrator must have matched the one that accepted us.
     if (orchestrator) {
       const bool state_matched = leg_writer ? leg_writer->MatchedWith(*orchestrator)
                                             : crank_writer->MatchedWith(*orchestrator);
       if (!state_matched) {
-        return fmt::format("writer of {} has not matched the orchestrator", StateTopic(role));
+        return fmt::format("writer of {} has not matched the orchestrator",
+                           topics::TopicName(StateTopic(role)));
       }
       if (!grant_reader.MatchedWith(*orchestrator)) {
-        return fmt::format("reader of {} has not matched the orchestrator", kGrantTopic);
+        return fmt::format("reader of {} has not matched the orchestrator",
+                           topics::TopicName(TopicId::kGrant));
       }
       if (!rollback_reader.MatchedWith(*orchestrator)) {
-        return fmt::format("reader of {} has not matched the orchestrator", kRollbackTopic);
+        return fmt::format("reader of {} has not matched the orchestrator",
+                           topics::TopicName(TopicId::kRollback));
       }
       if (!ready_writer.MatchedWith(*orchestrator)) {
-        return fmt::format("writer of {} has not matched the orchestrator", kReadyTopic);
+        return fmt::format("writer of {} has not matched the orchestrator",
+                           topics::TopicName(TopicId::kReady));
       }
     }
     return "";
@@ -392,8 +409,8 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
       const bool matched =
           leg_writer ? leg_writer->MatchedWith(peer) : crank_writer->MatchedWith(peer);
       if (!matched) {
-        return fmt::format("writer of {} has not matched the {}'s reader", StateTopic(role),
-                           RoleName(reader));
+        return fmt::format("writer of {} has not matched the {}'s reader",
+                           topics::TopicName(StateTopic(role)), RoleName(reader));
       }
     }
     for (const Role input : plan->HeardRoles(role)) {
@@ -401,8 +418,8 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
       const bool matched = input == Role::kCrank ? crank_reader->MatchedWith(peer)
                                                  : leg_readers.at(input)->MatchedWith(peer);
       if (!matched) {
-        return fmt::format("reader of {} has not matched the {}'s writer", StateTopic(input),
-                           RoleName(input));
+        return fmt::format("reader of {} has not matched the {}'s writer",
+                           topics::TopicName(StateTopic(input)), RoleName(input));
       }
     }
     return "";

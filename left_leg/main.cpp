@@ -1,9 +1,9 @@
-// kneecosim-left-leg: the left leg as its own process over DDS (dds/participant_main.h).
+// kneecosim-left-leg: the left leg as its own process over DDS (process/participant_main.h).
 
 #include <memory>
 
-#include "dds/participant_main.h"
 #include "left_leg/left_leg.h"
+#include "process/participant_main.h"
 
 int main(int argc, char** argv) {
   using namespace kneecosim;

@@ -1,9 +1,9 @@
-add_library(kneecosim_orchestrator_core checkpoint_file.cpp participants.cpp output.cpp progress.cpp run_recorder.cpp stop_signals.cpp sweep.cpp)
+add_library(kneecosim_orchestrator_core checkpoint_file.cpp participants.cpp output.cpp progress.cpp run_recorder.cpp sweep.cpp)
 kneecosim_plumbing_sources(checkpoint_file.cpp run_recorder.cpp sweep.cpp main.cpp dds_run.cpp
                            launcher.cpp resume.cpp)
 target_link_libraries(kneecosim_orchestrator_core
   PUBLIC kneecosim_config kneecosim_left_leg kneecosim_right_leg kneecosim_crank
-         nlohmann_json::nlohmann_json
+         kneecosim_process nlohmann_json::nlohmann_json
   PRIVATE fmt::fmt)
 target_compile_definitions(kneecosim_orchestrator_core PRIVATE
   KNEECOSIM_VERSION="${PROJECT_VERSION}"

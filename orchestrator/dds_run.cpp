@@ -69,7 +69,7 @@ Stepper LocalDdsStepper(const Scenario& scenario, const DdsOptions& options,
     // A sweep point's processes are not restarted (docs/faults.md): a lost one fails the point.
     point_options.restarts = 0;
     extra["run_id"] = point_options.run_id;
-    // The stop signals stay with the handlers of orchestrator/stop_signals.h: the progress
+    // The stop signals stay with the handlers of process/signals.h: the progress
     // callback sees them while this process steps the run as its orchestrator.
     ChildProcesses children(false);
     for (const Role role : kAllRoles) {

@@ -16,7 +16,7 @@
 #include "dds/shm_cleanup.h"
 #include "model/errors.h"
 #include "orchestrator/output.h"
-#include "orchestrator/stop_signals.h"
+#include "process/signals.h"
 
 extern char** environ;
 
@@ -269,7 +269,7 @@ int ChildProcesses::WaitAll(std::optional<pid_t> primary, std::chrono::milliseco
     const timespec slice{0, static_cast<long>(kWaitSlice.count()) * 1'000'000};
     siginfo_t info;
     int signal = sigtimedwait(&blocked_, &info, &slice);
-    // A stop signal that went to the flag of orchestrator/stop_signals.h instead (another thread
+    // A stop signal that went to the flag of process/signals.h instead (another thread
     // took it, or this object does not wait for them) is forwarded once.
     if (signal != SIGINT && signal != SIGTERM && signal != SIGHUP && !interrupted_ &&
         StopSignalReceived() != 0) {

@@ -37,7 +37,7 @@ class ChildProcesses {
   /// Blocks SIGCHLD, and with `wait_for_stop_signals` SIGINT, SIGTERM and SIGHUP, in this thread
   /// (they are waited for in WaitAll), restoring the mask on destruction; children start with the
   /// default mask and dispositions. Without it the stop signals go to the handlers of
-  /// orchestrator/stop_signals.h (an in-process orchestrator that must see them while stepping).
+  /// process/signals.h (an in-process orchestrator that must see them while stepping).
   explicit ChildProcesses(bool wait_for_stop_signals = true);
   /// Kills (SIGKILL) and reaps any child still running.
   ~ChildProcesses();
@@ -48,7 +48,7 @@ class ChildProcesses {
   pid_t Spawn(const std::string& name, const std::vector<std::string>& arguments);
 
   /// Waits until every child has exited. A SIGINT, SIGTERM or SIGHUP received meanwhile (or
-  /// recorded by orchestrator/stop_signals.h) is forwarded to every child. Once `primary` (if set)
+  /// recorded by process/signals.h) is forwarded to every child. Once `primary` (if set)
   /// has exited, the others get `grace` to follow, then SIGTERM, then SIGKILL after 2 s more.
   /// Returns the exit status of `primary` (or of the first child that failed when no primary): 0
   /// ok, its exit code, 1 if killed by a signal.

@@ -16,14 +16,14 @@
 #include <memory>
 
 #include "config/scenario_loader.h"
-#include "dds/dds_cli.h"
 #include "dds/discovery_server.h"
 #include "dds/shm_cleanup.h"
-#include "dds/signal_watcher.h"
 #include "model/errors.h"
 #include "orchestrator/dds_run.h"
 #include "orchestrator/output.h"
 #include "orchestrator/resume.h"
+#include "process/dds_cli.h"
+#include "process/signals.h"
 
 namespace fs = std::filesystem;
 using namespace kneecosim;
@@ -44,13 +44,7 @@ struct Options {
   bool resume = false;  ///< go on from the --out folder's checkpoint
 };
 
-/// Clears the signal handler before the orchestrator it refers to is destroyed.
-struct HandlerReset {
-  SignalWatcher& watcher;
-  ~HandlerReset() { watcher.SetHandler({}); }
-};
-
-int Run(Options& options, SignalWatcher& watcher) {
+int Run(Options& options) {
   // Bad input is reported before anything is created.
   const Scenario scenario = LoadScenario(options.scenario_file, options.overrides);
   if (scenario.sweep) {
@@ -103,8 +97,8 @@ int Run(Options& options, SignalWatcher& watcher) {
         ParseDiscoveryServer(options.dds.discovery_server), options.dds);
   }
   DdsOrchestrator orchestrator(options.dds, scenario, options.grant_lead);
-  HandlerReset reset{watcher};
-  watcher.SetHandler([&orchestrator](int signal) {
+  // Ended before the orchestrator it refers to is destroyed.
+  const StopSubscription stop([&orchestrator](int signal) {
     orchestrator.RequestStop(fmt::format("kneecosim-orchestrator: interrupted by SIG{} ({})",
                                          sigabbrev_np(signal), strsignal(signal)));
   });
@@ -227,8 +221,9 @@ int main(int argc, char** argv) {
     struct CleanupAtExit {
       ~CleanupAtExit() { CleanStaleSharedMemory(); }
     } cleanup_at_exit;
-    SignalWatcher watcher;  // before any DDS thread exists
-    return Run(options, watcher);
+    // A second signal too must reach the orchestrator: it tells the participants first.
+    InstallStopSignalHandlers(SecondStopSignal::kDelivered);
+    return Run(options);
   } catch (const ConfigError& error) {
     fmt::print(stderr, "kneecosim-orchestrator: {}\n", error.what());
     return 2;

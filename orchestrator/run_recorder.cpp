@@ -15,7 +15,7 @@
 #include "orchestrator/output.h"
 #include "orchestrator/participants.h"
 #include "orchestrator/progress.h"
-#include "orchestrator/stop_signals.h"
+#include "process/signals.h"
 #include "runtime/monolithic.h"
 
 namespace kneecosim {
@@ -178,7 +178,7 @@ RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
     if (wanted.contains(step)) marks[step] = row;
   };
   ProgressLine progress_line(scenario.name, scenario.StepCount(), scenario.cosim.step_s);
-  // A stop signal (orchestrator/stop_signals.h) ends the stepping here, on the error path below.
+  // A stop signal (process/signals.h) ends the stepping here, on the error path below.
   const ProgressCallback progress = [&](const Progress& p) {
     ThrowIfStopRequested();
     if (description.show_progress) progress_line.Update(p.steps_done, p.window, p.iteration);

@@ -13,7 +13,7 @@
 
 #include "config/scenario_loader.h"
 #include "orchestrator/output.h"
-#include "orchestrator/stop_signals.h"
+#include "process/signals.h"
 
 namespace kneecosim {
 

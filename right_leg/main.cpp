@@ -1,8 +1,8 @@
-// kneecosim-right-leg: the right leg as its own process over DDS (dds/participant_main.h).
+// kneecosim-right-leg: the right leg as its own process over DDS (process/participant_main.h).
 
 #include <memory>
 
-#include "dds/participant_main.h"
+#include "process/participant_main.h"
 #include "right_leg/right_leg.h"
 
 int main(int argc, char** argv) {

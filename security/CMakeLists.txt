@@ -4,7 +4,7 @@
 add_library(kneecosim_security security.cpp pki.cpp)
 target_include_directories(kneecosim_security PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(kneecosim_security
-  PUBLIC kneecosim_model
+  PUBLIC kneecosim_model kneecosim_topics
   PRIVATE OpenSSL::Crypto fmt::fmt)
 
 # The `kneecosim security` subcommand; app/kneecosim links it.

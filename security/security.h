@@ -26,6 +26,8 @@
 #include <utility>
 #include <vector>
 
+#include "dds/topics.h"
+
 namespace kneecosim::security {
 
 /// Every identity `security init` issues a certificate for: the certificate's CN and the stem of
@@ -34,18 +36,23 @@ namespace kneecosim::security {
 inline constexpr std::array<std::string_view, 5> kIdentities{"left_leg", "right_leg", "crank",
                                                              "orchestrator", "observer"};
 
-/// A set of identities: bit i stands for kIdentities[i].
-using IdentitySet = std::uint32_t;
-inline constexpr IdentitySet kNobody = 0;
-inline constexpr IdentitySet kLeftLeg = 1u << 0;
-inline constexpr IdentitySet kRightLeg = 1u << 1;
-inline constexpr IdentitySet kCrank = 1u << 2;
-inline constexpr IdentitySet kOrchestrator = 1u << 3;
-inline constexpr IdentitySet kObserver = 1u << 4;
+/// A set of identities: bit i stands for kIdentities[i], the topic table's process bits
+/// (dds/topics.h).
+using IdentitySet = topics::ProcessSet;
+inline constexpr IdentitySet kNobody = topics::kNobody;
+inline constexpr IdentitySet kLeftLeg = topics::kLeftLeg;
+inline constexpr IdentitySet kRightLeg = topics::kRightLeg;
+inline constexpr IdentitySet kCrank = topics::kCrank;
+inline constexpr IdentitySet kOrchestrator = topics::kOrchestrator;
+inline constexpr IdentitySet kObserver = topics::kObserver;
 /// The three stepping participants.
-inline constexpr IdentitySet kParticipants = kLeftLeg | kRightLeg | kCrank;
+inline constexpr IdentitySet kParticipants = topics::kParticipants;
 /// Everyone that takes part in a run (not the observer).
-inline constexpr IdentitySet kAllRoles = kParticipants | kOrchestrator;
+inline constexpr IdentitySet kAllRoles = topics::kRunProcesses;
+static_assert(kIdentities == topics::kProcessNames);
+
+/// The topic expression of the governance's one topic rule.
+inline constexpr std::string_view kGovernedTopics = "kneecosim/*";
 
 /// One row of the access policy: a topic name (or a POSIX fnmatch pattern, as permissions allow)
 /// with the identities that may write it and those that may read it.
@@ -55,26 +62,19 @@ struct TopicAccess {
   IdentitySet subscribers;
 };
 
-/// The access policy. Topic names as in dds/bus.h (README.md, "Over DDS"); a topic missing here
-/// cannot be used at all once security is on.
-inline constexpr std::array<TopicAccess, 12> kTopicAccess{{
-    {"kneecosim/announce", kParticipants, kOrchestrator},
-    {"kneecosim/announce_ack", kOrchestrator, kParticipants},
-    {"kneecosim/config", kOrchestrator, kParticipants},
-    {"kneecosim/ready", kParticipants, kOrchestrator},
-    {"kneecosim/grant", kOrchestrator, kParticipants},
-    {"kneecosim/left_leg/state", kLeftLeg, kRightLeg | kCrank | kOrchestrator},
-    {"kneecosim/right_leg/state", kRightLeg, kLeftLeg | kCrank | kOrchestrator},
-    {"kneecosim/crank/state", kCrank, kLeftLeg | kRightLeg | kOrchestrator},
-    {"kneecosim/done", kParticipants, kOrchestrator},
-    {"kneecosim/abort", kAllRoles, kAllRoles},
-    {"kneecosim/rollback", kOrchestrator, kParticipants},
-    // The observer reads everything and writes nothing.
-    {"kneecosim/*", kNobody, kObserver},
-}};
+/// The access policy: every topic of the table (dds/topics.h) with its writers and its readers
+/// but the observer, and one pattern by which the observer reads everything and writes nothing.
+/// A topic missing here cannot be used at all once security is on.
+inline constexpr std::array<TopicAccess, topics::kTopics.size() + 1> kTopicAccess = [] {
+  std::array<TopicAccess, topics::kTopics.size() + 1> access{};
+  for (std::size_t i = 0; i < topics::kTopics.size(); ++i) {
+    const topics::Topic& topic = topics::kTopics[i];
+    access[i] = {topic.name, topic.writers, topic.readers & ~kObserver};
+  }
+  access.back() = {kGovernedTopics, kNobody, kObserver};
+  return access;
+}();
 
-/// The topic expression of the governance's one topic rule.
-inline constexpr std::string_view kGovernedTopics = "kneecosim/*";
 /// Governance and permissions cover every valid DDS domain id.
 inline constexpr int kMaxDomainId = 232;
 /// `--validity-days` default: ten years.

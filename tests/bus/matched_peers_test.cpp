@@ -22,10 +22,10 @@ namespace kneecosim {
 namespace {
 
 using dds_internal::Domain;
-using dds_internal::kStateQos;
 using dds_internal::Reader;
 using dds_internal::Writer;
 using dds_internal::WriterId;
+using topics::kStateQos;
 
 constexpr auto kTimeout = std::chrono::seconds(20);
 

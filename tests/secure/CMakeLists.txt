@@ -3,10 +3,10 @@
 # control, secure_test.sh use_secured_domain). The driver kills every child it started on exit.
 include(GoogleTest)
 
-# Every topic the DDS layer uses is in security's access table, written by the right roles.
+# The topic table is the protocol's, and security's access table is the topic table.
 add_executable(kneecosim_topic_access_tests topic_access_test.cpp)
 target_link_libraries(kneecosim_topic_access_tests
-  PRIVATE kneecosim_security kneecosim_idl GTest::gtest_main)
+  PRIVATE kneecosim_dds kneecosim_security kneecosim_idl fastrtps fastcdr GTest::gtest_main)
 target_include_directories(kneecosim_topic_access_tests PRIVATE ${PROJECT_SOURCE_DIR})
 gtest_discover_tests(kneecosim_topic_access_tests PROPERTIES LABELS unit TIMEOUT 60)
 

@@ -29,6 +29,7 @@
 #include <thread>
 #include <vector>
 
+#include "dds/topics.h"
 #include "idl/kneecosimPubSubTypes.h"
 #include "security/security.h"
 
@@ -118,8 +119,9 @@ int main(int argc, char** argv) {
   }
   fdds::TypeSupport type(new CrankWaveformMsgPubSubType());
   type.register_type(participant);
-  fdds::Topic* topic = participant->create_topic("kneecosim/crank/state", type.get_type_name(),
-                                                 fdds::TOPIC_QOS_DEFAULT);
+  fdds::Topic* topic = participant->create_topic(
+      kneecosim::topics::TopicName(kneecosim::topics::TopicId::kCrankState), type.get_type_name(),
+      fdds::TOPIC_QOS_DEFAULT);
   std::signal(SIGTERM, RequestStop);
   const auto deadline = std::chrono::steady_clock::now() +
                         std::chrono::duration_cast<std::chrono::steady_clock::duration>(

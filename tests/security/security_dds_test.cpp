@@ -5,7 +5,7 @@
 //   (b) a participant whose certificates come from another `security init` CA, and a participant
 //       without security, match nobody and receive nothing within kSilence;
 //   (c) the local permission checks refuse writers (and readers) that kTopicAccess does not grant,
-//       e.g. right_leg writing kneecosim/left_leg/state;
+//       e.g. right_leg writing the left leg's state topic;
 //   (d) ValidateSecurityDir refuses a folder Fast DDS would fail on.
 // Intraprocess delivery is switched off so that every sample crosses a transport, encrypted.
 // Every wait has a timeout; nothing sleeps.
@@ -45,6 +45,7 @@
 #include <utility>
 #include <vector>
 
+#include "dds/topics.h"
 #include "model/errors.h"
 #include "security/security.h"
 
@@ -76,7 +77,7 @@ constexpr milliseconds kEventTimeout{15000};
 /// How long something that must not happen is given to happen anyway.
 constexpr milliseconds kSilence{3000};
 
-constexpr const char* kLeftLegState = "kneecosim/left_leg/state";
+constexpr const char* kLeftLegState = topics::TopicName(topics::TopicId::kLeftLegState);
 
 /// A domain id per run (and per test) so that parallel runs do not meet: 150-229.
 int TestDomain(int offset) { return 150 + static_cast<int>(::getpid() % 20) * 4 + offset; }
@@ -455,24 +456,26 @@ TEST_F(SecureDdsTest, LocalPermissionChecksRefuseWhatTheTableDoesNotGrant) {
   EXPECT_EQ(right_leg.CreateWriter(kLeftLegState).writer, nullptr)
       << "right_leg may not write left_leg's state";
   EXPECT_NE(right_leg.CreateReader(kLeftLegState).reader, nullptr) << "but it may read it";
-  EXPECT_NE(right_leg.CreateWriter("kneecosim/right_leg/state").writer, nullptr);
-  EXPECT_EQ(right_leg.CreateWriter("kneecosim/grant").writer, nullptr)
+  EXPECT_NE(right_leg.CreateWriter(topics::TopicName(topics::TopicId::kRightLegState)).writer,
+            nullptr);
+  EXPECT_EQ(right_leg.CreateWriter(topics::TopicName(topics::TopicId::kGrant)).writer, nullptr)
       << "only the orchestrator grants steps";
 
-  EXPECT_EQ(left_leg.CreateWriter("kneecosim/crank/state").writer, nullptr);
-  EXPECT_NE(left_leg.CreateReader("kneecosim/right_leg/state").reader, nullptr)
+  EXPECT_EQ(left_leg.CreateWriter(topics::TopicName(topics::TopicId::kCrankState)).writer, nullptr);
+  EXPECT_NE(left_leg.CreateReader(topics::TopicName(topics::TopicId::kRightLegState)).reader,
+            nullptr)
       << "left_leg reads right_leg's waveforms (their residuals decide a window)";
-  EXPECT_EQ(left_leg.CreateReader("kneecosim/announce").reader, nullptr)
+  EXPECT_EQ(left_leg.CreateReader(topics::TopicName(topics::TopicId::kAnnounce)).reader, nullptr)
       << "left_leg does not read the announces";
   EXPECT_NE(left_leg.CreateWriter(kLeftLegState).writer, nullptr);
   EXPECT_EQ(left_leg.CreateWriter("elsewhere/state").writer, nullptr)
       << "a topic outside the governance cannot be used";
 
-  EXPECT_EQ(observer.CreateWriter("kneecosim/abort").writer, nullptr)
+  EXPECT_EQ(observer.CreateWriter(topics::TopicName(topics::TopicId::kAbort)).writer, nullptr)
       << "the observer publishes nothing";
   EXPECT_EQ(observer.CreateWriter(kLeftLegState).writer, nullptr);
-  EXPECT_NE(observer.CreateReader("kneecosim/crank/state").reader, nullptr);
-  EXPECT_NE(observer.CreateReader("kneecosim/config").reader, nullptr);
+  EXPECT_NE(observer.CreateReader(topics::TopicName(topics::TopicId::kCrankState)).reader, nullptr);
+  EXPECT_NE(observer.CreateReader(topics::TopicName(topics::TopicId::kConfig)).reader, nullptr);
 }
 
 TEST_F(SecureDdsTest, ValidateSecurityDirCatchesWhatFastDdsOnlyLogs) {

@@ -290,40 +290,31 @@ TEST_F(SecurityInitTest, PermissionsGrantEachIdentityExactlyItsTopics) {
     EXPECT_GE(ParseUtc(not_after[0]), now + (kDefaultValidityDays - 1) * 86400LL);
   }
 
-  // The table read independently: what each role writes and reads.
-  const std::vector<std::string> left_leg_publishes{"kneecosim/announce", "kneecosim/ready",
-                                                    "kneecosim/left_leg/state", "kneecosim/done",
-                                                    "kneecosim/abort"};
-  EXPECT_EQ(TopicsOf(GrantOf(permissions, "left_leg"), "publish"), left_leg_publishes);
-  const std::vector<std::string> left_leg_subscribes{
-      "kneecosim/announce_ack",    "kneecosim/config",      "kneecosim/grant",
-      "kneecosim/right_leg/state", "kneecosim/crank/state", "kneecosim/abort",
-      "kneecosim/rollback"};
-  EXPECT_EQ(TopicsOf(GrantOf(permissions, "left_leg"), "subscribe"), left_leg_subscribes);
-  const std::vector<std::string> right_leg_subscribes{
-      "kneecosim/announce_ack", "kneecosim/config", "kneecosim/grant",   "kneecosim/left_leg/state",
-      "kneecosim/crank/state",  "kneecosim/abort",  "kneecosim/rollback"};
-  EXPECT_EQ(TopicsOf(GrantOf(permissions, "right_leg"), "subscribe"), right_leg_subscribes);
-  const std::vector<std::string> crank_publishes{"kneecosim/announce", "kneecosim/ready",
-                                                 "kneecosim/crank/state", "kneecosim/done",
-                                                 "kneecosim/abort"};
-  EXPECT_EQ(TopicsOf(GrantOf(permissions, "crank"), "publish"), crank_publishes);
-  const std::vector<std::string> orchestrator_publishes{"kneecosim/announce_ack",
-                                                        "kneecosim/config", "kneecosim/grant",
-                                                        "kneecosim/abort", "kneecosim/rollback"};
-  EXPECT_EQ(TopicsOf(GrantOf(permissions, "orchestrator"), "publish"), orchestrator_publishes);
+  // What each identity may write and read is what the topic table (dds/topics.h) gives it,
+  // in the table's order; the observer reads every kneecosim topic through one pattern.
+  for (std::size_t i = 0; i + 1 < kIdentities.size(); ++i) {
+    std::vector<std::string> writes, reads;
+    for (const topics::Topic& topic : topics::kTopics) {
+      if ((topic.writers & (IdentitySet{1} << i)) != 0) writes.emplace_back(topic.name);
+      if ((topic.readers & (IdentitySet{1} << i)) != 0) reads.emplace_back(topic.name);
+    }
+    const std::string identity(kIdentities[i]);
+    EXPECT_EQ(TopicsOf(GrantOf(permissions, identity), "publish"), writes) << identity;
+    EXPECT_EQ(TopicsOf(GrantOf(permissions, identity), "subscribe"), reads) << identity;
+  }
   EXPECT_EQ(TopicsOf(GrantOf(permissions, "observer"), "publish"), std::vector<std::string>{});
   EXPECT_EQ(TopicsOf(GrantOf(permissions, "observer"), "subscribe"),
-            std::vector<std::string>{"kneecosim/*"});
+            std::vector<std::string>{std::string(kGovernedTopics)});
   // Every state topic has exactly one writer.
-  for (const char* topic :
-       {"kneecosim/left_leg/state", "kneecosim/right_leg/state", "kneecosim/crank/state"}) {
+  for (const topics::TopicId id : {topics::TopicId::kLeftLegState, topics::TopicId::kRightLegState,
+                                   topics::TopicId::kCrankState}) {
     int writers = 0;
     for (const std::string_view identity : kIdentities) {
-      const std::vector<std::string> topics = PublishTopics(identity);
-      writers += static_cast<int>(std::count(topics.begin(), topics.end(), topic));
+      const std::vector<std::string> published = PublishTopics(identity);
+      writers +=
+          static_cast<int>(std::count(published.begin(), published.end(), topics::TopicName(id)));
     }
-    EXPECT_EQ(writers, 1) << topic;
+    EXPECT_EQ(writers, 1) << topics::TopicName(id);
   }
 }
 

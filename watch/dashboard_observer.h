@@ -1,15 +1,12 @@
 #pragma once
 /// @file
-/// The data source of `kneecosim dashboard` (README.md, "Watching a run in the browser"): one
-/// passive DDS participant ("kneecosim-observer", like `kneecosim topics | echo | hz | record`)
-/// that follows every run on a domain and hands out plain C++ snapshots of it. It never writes
-/// on any topic and reads the per-step data BEST_EFFORT, so no writer ever waits for it.
+/// The data source of `kneecosim dashboard` (docs/dashboard.md): the passive observer of
+/// dds/observer.h ("kneecosim-observer", like `kneecosim topics | echo | hz | record`) following
+/// every run on a domain, handed out as plain C++ snapshots. It never writes on any topic and
+/// reads the per-step data BEST_EFFORT, so no writer ever waits for it.
 ///
-/// This header is the seam between the wire and the web: everything that knows Fast DDS, the
-/// topics and the wire types is in dashboard_observer.cpp, and the HTTP side sees only the
-/// structs below. When the wire types change (e.g. windows of samples per role, window and
-/// iteration), only the .cpp changes; RunSnapshot::iterations_per_window is the field the
-/// waveform scheme fills.
+/// This header is the seam between the wire and the web: which topics and fields the numbers
+/// come from is in dashboard_observer.cpp, and the HTTP side sees only the structs below.
 
 #include <chrono>
 #include <cstdint>
@@ -68,7 +65,7 @@ struct RunSnapshot {
   /// Waveform iterations per window; empty while the wire does not carry it (shown "n/a").
   std::optional<double> iterations_per_window;
   LegGeometry geometry;
-  std::string scenario_json;  ///< the canonical scenario JSON from kneecosim/config
+  std::string scenario_json;  ///< the canonical scenario JSON of the run's configuration
   double first_seen_s = 0;    ///< observer's clock (s since it started): runs sort by it
 };
 

@@ -1,4 +1,4 @@
-#include "dds/participant_main.h"
+#include "process/participant_main.h"
 
 #include <fmt/format.h>
 
@@ -10,20 +10,14 @@
 #include <optional>
 #include <variant>
 
-#include "dds/dds_cli.h"
 #include "dds/shm_cleanup.h"
-#include "dds/signal_watcher.h"
 #include "model/errors.h"
+#include "process/dds_cli.h"
+#include "process/signals.h"
 
 namespace kneecosim {
 
 namespace {
-
-/// Clears the signal handler before the node it refers to is destroyed.
-struct HandlerReset {
-  SignalWatcher& watcher;
-  ~HandlerReset() { watcher.SetHandler({}); }
-};
 
 /// Removes stale Fast DDS shared-memory files on destruction (dds/shm_cleanup.h).
 struct SharedMemoryCleanupAtExit {
@@ -164,7 +158,8 @@ int ParticipantMain(Role role, int argc, char** argv, const ParticipantFactory& 
   try {
     CleanStaleSharedMemory();  // what killed processes left behind
     const SharedMemoryCleanupAtExit cleanup_at_exit;
-    SignalWatcher watcher;  // before the DDS threads exist
+    // A second signal too must reach the node: it tells the others first.
+    InstallStopSignalHandlers(SecondStopSignal::kDelivered);
     DdsParticipantNode node(role, options);
     // Test hook: KNEECOSIM_TEST_PROTOCOL_VERSION and KNEECOSIM_TEST_BUILD_ID make this process
     // announce another identity (README.md, "What happens when...").
@@ -176,8 +171,8 @@ int ParticipantMain(Role role, int argc, char** argv, const ParticipantFactory& 
                                                        : kProtocolVersion,
                               test_build != nullptr ? test_build : BuildId());
     }
-    HandlerReset reset{watcher};
-    watcher.SetHandler([&node, &program_dashed](int signal) {
+    // Ended before the node it refers to is destroyed.
+    const StopSubscription stop([&node, &program_dashed](int signal) {
       node.RequestStop(fmt::format("{}: interrupted by SIG{} ({})", program_dashed,
                                    sigabbrev_np(signal), strsignal(signal)));
     });

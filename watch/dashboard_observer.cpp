@@ -1,17 +1,16 @@
-// The dashboard's passive DDS observer (dds/dashboard_observer.h): the one file that knows which
-// topics and wire types the dashboard's numbers come from.
-//
-// Topics read (README.md, "Over DDS"):
-//   kneecosim/config                 RELIABLE, TRANSIENT_LOCAL: scenario name, step, geometry
-//   kneecosim/announce_ack, ready    RELIABLE, VOLATILE: who joined (host, pid), who is ready
-//   kneecosim/done, abort            RELIABLE (done TRANSIENT_LOCAL): the end of a run
-//   kneecosim/<role>/state           BEST_EFFORT, VOLATILE: every role's waveforms (one sample
+// The dashboard's data source (watch/dashboard_observer.h): the one file that knows which topics
+// and fields the dashboard's numbers come from, read through the passive observer
+// (dds/observer.h; the topics: dds/topics.h, docs/protocol.md):
+//   the configuration                RELIABLE, TRANSIENT_LOCAL: scenario name, step, geometry
+//   the announce ack, ready          RELIABLE, VOLATILE: who joined (host, pid), who is ready
+//   done, abort                      RELIABLE (done TRANSIENT_LOCAL): the end of a run
+//   each role's state                BEST_EFFORT, VOLATILE: every role's waveforms (one sample
 //                                    per window and iteration, docs/waveform.md)
 // A role's last iteration of a window is its converged one (it publishes no other after it), so
 // a row is taken once every role has moved on to a later window (or said done). A lost
 // BEST_EFFORT sample leaves a gap in the plots, or an earlier iteration's values, nothing more.
 
-#include "dds/dashboard_observer.h"
+#include "watch/dashboard_observer.h"
 
 #include <fmt/format.h>
 
@@ -23,99 +22,31 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
-#include "dds/bus.h"
+#include "dds/observer.h"
 #include "model/errors.h"
 
 namespace kneecosim::dashboard {
 
-using namespace dds_internal;
 using Clock = std::chrono::steady_clock;
+using observe::Decoded;
+using observe::Row;
 
 namespace {
 
-/// The name every passive tool has on the domain (dds/inspect.cpp): `kneecosim topics` lists it
-/// as an observer, and the orchestrator never takes it for a participant.
-constexpr const char* kObserverName = "kneecosim-observer";
 /// Steps/s is measured over the complete rows that arrived in this last stretch of wall time.
 constexpr std::chrono::milliseconds kRateWindow{2000};
 /// Half-filled rows further than this behind the newest complete row are dropped (their batch
 /// of another role was lost: BEST_EFFORT).
 constexpr std::int64_t kPendingHorizonSteps = 4096;
 
-/// The role slot of a wire role (0 left leg, 1 right leg, 2 crank); -1 if unknown.
-int RoleIndex(RoleId role) {
-  switch (role) {
-    case ROLE_LEFT_LEG:
-      return 0;
-    case ROLE_RIGHT_LEG:
-      return 1;
-    case ROLE_CRANK:
-      return 2;
-  }
+/// The role slot of a role's name (0 left leg, 1 right leg, 2 crank); -1 if unknown.
+int RoleIndex(const std::string& role) {
+  if (role == "left_leg") return 0;
+  if (role == "right_leg") return 1;
+  if (role == "crank") return 2;
   return -1;
 }
 constexpr std::array<const char*, 3> kRoleNames = {"left_leg", "right_leg", "crank"};
-
-/// What a passive reader reports: a sample with its writer's DDS participant, or that a writer
-/// of a participant was matched (+1) or unmatched (-1).
-template <class Message>
-using SampleCallback = std::function<void(const Message&, const ParticipantId& writer)>;
-using MatchCallback = std::function<void(const ParticipantId& writer, int change)>;
-
-class AnyReader {
- public:
-  virtual ~AnyReader() = default;
-};
-
-/// A DataReader that never slows its writers unless `reliable` (for the low-rate handshake
-/// topics only): no data-sharing, BEST_EFFORT and VOLATILE otherwise.
-template <class PubSubType>
-class PassiveReader final : public AnyReader, public fdds::DataReaderListener {
- public:
-  using Message = typename PubSubType::type;
-
-  PassiveReader(Domain& domain, const char* topic, const EndpointQos& endpoint, bool reliable,
-                SampleCallback<Message> on_sample, MatchCallback on_match)
-      : domain_(domain), on_sample_(std::move(on_sample)), on_match_(std::move(on_match)) {
-    fdds::DataReaderQos qos = domain.ReaderQos(endpoint);
-    // A BEST_EFFORT data-sharing reader of a KEEP_ALL writer was seen to fill the writer's
-    // history (dds/inspect.cpp): observers never use data-sharing.
-    qos.data_sharing().off();
-    if (!reliable) {
-      qos.reliability().kind = fdds::BEST_EFFORT_RELIABILITY_QOS;
-      qos.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
-    }
-    reader_ =
-        domain_.subscriber()->create_datareader(domain_.GetTopic<PubSubType>(topic), qos, this);
-    if (reader_ == nullptr) {
-      throw ProtocolError(std::string("DDS: cannot create the dashboard's reader on ") + topic +
-                          domain_.RefusalHint());
-    }
-  }
-  ~PassiveReader() override { domain_.subscriber()->delete_datareader(reader_); }
-  PassiveReader(const PassiveReader&) = delete;
-  PassiveReader& operator=(const PassiveReader&) = delete;
-
-  void on_data_available(fdds::DataReader* reader) override {
-    Message message;
-    fdds::SampleInfo info;
-    while (reader->take_next_sample(&message, &info) == ReturnCode_t::RETCODE_OK) {
-      if (info.valid_data) on_sample_(message, WriterIdOf(info));
-    }
-  }
-  void on_subscription_matched(fdds::DataReader*,
-                               const fdds::SubscriptionMatchedStatus& status) override {
-    if (status.current_count_change != 0) {
-      on_match_(ParticipantOf(status.last_publication_handle), status.current_count_change);
-    }
-  }
-
- private:
-  Domain& domain_;
-  SampleCallback<Message> on_sample_;
-  MatchCallback on_match_;
-  fdds::DataReader* reader_ = nullptr;
-};
 
 /// A trajectory row being filled by the three roles' waveforms: per role, the (window,
 /// iteration) its values come from (iteration -1: none yet).
@@ -133,7 +64,7 @@ struct ParticipantState {
   bool joined = false, ready = false, stepping = false, done = false, left = false;
   bool left_before_end = false;  ///< left before its done and before any abort: lost
   std::int64_t last_step = -1;
-  std::optional<ParticipantId> process;  ///< its DDS participant, from any sample it wrote
+  std::optional<std::string> process;  ///< its DDS participant, from any sample it wrote
 };
 
 /// Everything the observer keeps of one run.
@@ -145,7 +76,7 @@ struct RunState {
   std::int64_t step_count = 0;
   double step_s = 0, t_end_s = 0;
   LegGeometry geometry;
-  std::optional<ParticipantId> orchestrator;  ///< the config's writer
+  std::optional<std::string> orchestrator;  ///< the config's writer
   bool orchestrator_left = false;
   std::array<ParticipantState, 3> participants;
   std::map<std::int64_t, PendingRow> pending;             ///< by step
@@ -210,39 +141,34 @@ void ReadScenario(const std::string& json_text, RunState& run) {
 class DashboardObserver::Impl {
  public:
   explicit Impl(const DdsOptions& dds)
-      : run_filter_(dds.run_id), start_(Clock::now()), domain_(dds, kObserverName) {
-    const auto match = [this](const ParticipantId& writer, int change) {
+      : run_filter_(dds.run_id), start_(Clock::now()), observer_(dds, false) {
+    using topics::TopicId;
+    const auto on_match = [this](const topics::Topic&, const std::string& writer, int change) {
       if (change < 0) OnWriterLeft(writer);
     };
-    const auto ignore_match = [](const ParticipantId&, int) {};
-    readers_.push_back(std::make_unique<PassiveReader<RunConfigMsgPubSubType>>(
-        domain_, kConfigTopic, kConfigQos, true,
-        [this](const RunConfigMsg& m, const ParticipantId& w) { OnConfig(m, w); }, match));
-    readers_.push_back(std::make_unique<PassiveReader<AnnounceAckMsgPubSubType>>(
-        domain_, kAnnounceAckTopic, kHandshakeQos, true,
-        [this](const AnnounceAckMsg& m, const ParticipantId&) { OnAnnounceAck(m); }, ignore_match));
-    readers_.push_back(std::make_unique<PassiveReader<ReadyMsgPubSubType>>(
-        domain_, kReadyTopic, kHandshakeQos, true,
-        [this](const ReadyMsg& m, const ParticipantId& w) { OnReady(m, w); }, ignore_match));
-    readers_.push_back(std::make_unique<PassiveReader<StepDoneMsgPubSubType>>(
-        domain_, kDoneTopic, kDoneQos, true,
-        [this](const StepDoneMsg& m, const ParticipantId& w) { OnDone(m, w); }, ignore_match));
-    readers_.push_back(std::make_unique<PassiveReader<AbortMsgPubSubType>>(
-        domain_, kAbortTopic, kAbortQos, true,
-        [this](const AbortMsg& m, const ParticipantId&) { OnAbort(m); }, ignore_match));
-    for (const char* topic : {kLeftLegStateTopic, kRightLegStateTopic}) {
-      readers_.push_back(std::make_unique<PassiveReader<LegWaveformMsgPubSubType>>(
-          domain_, topic, kStateQos, false,
-          [this](const LegWaveformMsg& m, const ParticipantId& w) { OnLegWaveform(m, w); }, match));
-    }
-    readers_.push_back(std::make_unique<PassiveReader<CrankWaveformMsgPubSubType>>(
-        domain_, kCrankStateTopic, kStateQos, false,
-        [this](const CrankWaveformMsg& m, const ParticipantId& w) { OnCrankWaveform(m, w); },
-        match));
+    const auto read = [&](TopicId id, void (Impl::*handle)(Decoded&&, const std::string&),
+                          bool watch_writers) {
+      const topics::Topic& topic = topics::TopicOf(id);
+      // Reliable for the low-rate handshake topics only: no writer waits for the dashboard.
+      observer_.Read(
+          topic, !topic.per_step,
+          [this, handle](const topics::Topic&, Decoded&& sample, const std::string& writer) {
+            (this->*handle)(std::move(sample), writer);
+          },
+          watch_writers ? observe::MatchHandler(on_match) : observe::MatchHandler());
+    };
+    read(TopicId::kConfig, &Impl::OnConfig, true);
+    read(TopicId::kAnnounceAck, &Impl::OnAnnounceAck, false);
+    read(TopicId::kReady, &Impl::OnReady, false);
+    read(TopicId::kDone, &Impl::OnDone, false);
+    read(TopicId::kAbort, &Impl::OnAbort, false);
+    read(TopicId::kLeftLegState, &Impl::OnWaveform, true);
+    read(TopicId::kRightLegState, &Impl::OnWaveform, true);
+    read(TopicId::kCrankState, &Impl::OnWaveform, true);
   }
 
   ~Impl() {
-    readers_.clear();  // no callback runs after this
+    observer_.StopReading();  // no callback runs after this
   }
 
   std::vector<RunSnapshot> Runs() const {
@@ -294,8 +220,7 @@ class DashboardObserver::Impl {
 
  private:
   /// The run a sample belongs to, created at its first sample; nullptr if filtered out.
-  RunState* RunOf(const WireRunId& wire) {
-    const std::string run_id = GetRunId(wire);
+  RunState* RunOf(const std::string& run_id) {
     if (run_id.empty() || (!run_filter_.empty() && run_id != run_filter_)) return nullptr;
     auto [it, created] = runs_.try_emplace(run_id);
     if (created) {
@@ -310,18 +235,19 @@ class DashboardObserver::Impl {
     changed_.notify_all();
   }
 
-  ParticipantState* Slot(RunState& run, RoleId role) {
+  ParticipantState* Slot(RunState& run, const std::string& role) {
     const int index = RoleIndex(role);
     return index < 0 ? nullptr : &run.participants[static_cast<std::size_t>(index)];
   }
 
-  void OnConfig(const RunConfigMsg& m, const ParticipantId& writer) {
+  void OnConfig(Decoded&& m, const std::string& writer) {
     std::lock_guard lock(mutex_);
-    RunState* run = RunOf(m.run_id());
-    if (run == nullptr) return;
+    RunState* run = RunOf(m.run_id);
+    if (run == nullptr || m.rows.empty()) return;
+    const Row& config = m.rows.front();
     run->configured = true;
-    run->step_count = m.step_count();
-    run->scenario_json = m.scenario_json();
+    run->step_count = static_cast<std::int64_t>(observe::NumberOf(config, "step_count"));
+    run->scenario_json = observe::TextOf(config, "scenario_json");
     run->orchestrator = writer;
     ReadScenario(run->scenario_json, *run);
     for (TrajectoryPoint& point : run->points) {  // rows that came before the configuration
@@ -330,37 +256,37 @@ class DashboardObserver::Impl {
     Changed();
   }
 
-  void OnAnnounceAck(const AnnounceAckMsg& m) {
-    if (!m.accepted()) return;
+  void OnAnnounceAck(Decoded&& m, const std::string&) {
+    if (m.rows.empty() || !observe::BooleanOf(m.rows.front(), "accepted")) return;
     std::lock_guard lock(mutex_);
-    RunState* run = RunOf(m.run_id());
+    RunState* run = RunOf(m.run_id);
     if (run == nullptr) return;
-    ParticipantState* p = Slot(*run, m.role());
+    ParticipantState* p = Slot(*run, m.role);
     if (p == nullptr) return;
     p->seen = p->joined = true;
-    p->host = m.host().to_string();
-    p->pid = m.pid();
+    p->host = observe::TextOf(m.rows.front(), "host");
+    p->pid = static_cast<std::int64_t>(observe::NumberOf(m.rows.front(), "pid"));
     Changed();
   }
 
-  void OnReady(const ReadyMsg& m, const ParticipantId& writer) {
+  void OnReady(Decoded&& m, const std::string& writer) {
     std::lock_guard lock(mutex_);
-    RunState* run = RunOf(m.run_id());
-    if (run == nullptr) return;
-    ParticipantState* p = Slot(*run, m.role());
+    RunState* run = RunOf(m.run_id);
+    if (run == nullptr || m.rows.empty()) return;
+    ParticipantState* p = Slot(*run, m.role);
     if (p == nullptr) return;
     p->seen = p->joined = p->ready = true;
-    p->host = m.host().to_string();
-    p->pid = m.pid();
+    p->host = observe::TextOf(m.rows.front(), "host");
+    p->pid = static_cast<std::int64_t>(observe::NumberOf(m.rows.front(), "pid"));
     p->process = writer;
     Changed();
   }
 
-  void OnDone(const StepDoneMsg& m, const ParticipantId& writer) {
+  void OnDone(Decoded&& m, const std::string& writer) {
     std::lock_guard lock(mutex_);
-    RunState* run = RunOf(m.run_id());
+    RunState* run = RunOf(m.run_id);
     if (run == nullptr) return;
-    ParticipantState* p = Slot(*run, m.role());
+    ParticipantState* p = Slot(*run, m.role);
     if (p == nullptr) return;
     p->seen = p->done = true;
     p->process = writer;
@@ -371,17 +297,17 @@ class DashboardObserver::Impl {
     Changed();
   }
 
-  void OnAbort(const AbortMsg& m) {
+  void OnAbort(Decoded&& m, const std::string&) {
     std::lock_guard lock(mutex_);
-    RunState* run = RunOf(m.run_id());
-    if (run == nullptr || run->abort_reason) return;
-    run->abort_reason = fmt::format("{}: {}", m.origin().to_string(), m.reason().to_string());
+    RunState* run = RunOf(m.run_id);
+    if (run == nullptr || run->abort_reason || m.rows.empty()) return;
+    run->abort_reason = fmt::format("{}: {}", m.role, observe::TextOf(m.rows.front(), "reason"));
     Changed();
   }
 
   /// A writer of DDS participant `writer` was unmatched: if it is a process of a run that had
   /// not finished, that process left (exited, killed, or silent for its lease).
-  void OnWriterLeft(const ParticipantId& writer) {
+  void OnWriterLeft(const std::string& writer) {
     std::lock_guard lock(mutex_);
     bool any = false;
     for (auto& [id, run] : runs_) {
@@ -421,58 +347,47 @@ class DashboardObserver::Impl {
     }
   }
 
-  /// A leg's waveform: q, q' of each point go into the rows of those steps.
-  void OnLegWaveform(const LegWaveformMsg& m, const ParticipantId& writer) {
+  /// A waveform: q, q' (legs) or theta, theta' (crank) of each point go into the rows of those
+  /// steps.
+  void OnWaveform(Decoded&& m, const std::string& writer) {
     std::lock_guard lock(mutex_);
-    RunState* run = RunOf(m.run_id());
-    if (run == nullptr) return;
-    const int index = RoleIndex(m.role());
-    if (index != 0 && index != 1) return;
+    RunState* run = RunOf(m.run_id);
+    const int index = RoleIndex(m.role);
+    if (run == nullptr || index < 0 || m.rows.empty()) return;
     const auto i = static_cast<std::size_t>(index);
+    const auto window = static_cast<std::int64_t>(observe::NumberOf(m.rows.front(), "window"));
+    const auto iteration = static_cast<int>(observe::NumberOf(m.rows.front(), "iteration"));
     std::int64_t last = -1;
-    for (const LegPoint& e : m.points()) {
-      PendingRow& row = run->pending[e.step()];
-      last = e.step();
-      if (!Newer(row, i, m.window(), m.iteration())) continue;
-      if (index == 0) {
-        row.point.left_q_rad = e.q_rad();
-        row.point.left_qdot_rad_s = e.qdot_rad_s();
-      } else {
-        row.point.right_q_rad = e.q_rad();
-        row.point.right_qdot_rad_s = e.qdot_rad_s();
+    for (const Row& point : m.rows) {
+      const auto step = static_cast<std::int64_t>(observe::NumberOf(point, "step"));
+      PendingRow& row = run->pending[step];
+      last = step;
+      if (!Newer(row, i, window, iteration)) continue;
+      switch (index) {
+        case 0:
+          row.point.left_q_rad = observe::NumberOf(point, "q_rad");
+          row.point.left_qdot_rad_s = observe::NumberOf(point, "qdot_rad_s");
+          break;
+        case 1:
+          row.point.right_q_rad = observe::NumberOf(point, "q_rad");
+          row.point.right_qdot_rad_s = observe::NumberOf(point, "qdot_rad_s");
+          break;
+        default:
+          row.point.crank_theta_rad = observe::NumberOf(point, "theta_rad");
+          row.point.crank_omega_rad_s = observe::NumberOf(point, "omega_rad_s");
       }
-      row.window[i] = m.window();
-      row.iteration[i] = m.iteration();
+      row.window[i] = window;
+      row.iteration[i] = iteration;
     }
-    run->newest_window[i] = std::max(run->newest_window[i], m.window());
-    CountIterations(*run, m.window(), m.iteration());
+    run->newest_window[i] = std::max(run->newest_window[i], window);
+    CountIterations(*run, window, iteration);
     AfterRecord(*run, i, last, writer);
-  }
-
-  /// The crank's waveform: theta, theta' of each point.
-  void OnCrankWaveform(const CrankWaveformMsg& m, const ParticipantId& writer) {
-    std::lock_guard lock(mutex_);
-    RunState* run = RunOf(m.run_id());
-    if (run == nullptr) return;
-    std::int64_t last = -1;
-    for (const CrankPoint& e : m.points()) {
-      PendingRow& row = run->pending[e.step()];
-      last = e.step();
-      if (!Newer(row, 2, m.window(), m.iteration())) continue;
-      row.point.crank_theta_rad = e.theta_rad();
-      row.point.crank_omega_rad_s = e.omega_rad_s();
-      row.window[2] = m.window();
-      row.iteration[2] = m.iteration();
-    }
-    run->newest_window[2] = std::max(run->newest_window[2], m.window());
-    CountIterations(*run, m.window(), m.iteration());
-    AfterRecord(*run, 2, last, writer);
   }
 
   /// After a batch of role `index` up to `last_step`: moves every complete row into the
   /// trajectory, and counts the arrival for steps/s.
   void AfterRecord(RunState& run, std::size_t index, std::int64_t last_step,
-                   const ParticipantId& writer) {
+                   const std::string& writer) {
     ParticipantState& p = run.participants[index];
     p.seen = p.stepping = true;
     p.process = writer;
@@ -550,7 +465,7 @@ class DashboardObserver::Impl {
       info.role = kRoleNames[i];
       info.host = p.host;
       info.pid = p.pid;
-      if (!p.host.empty()) info.addresses = domain_.RemoteAddresses(p.host, p.pid);
+      if (!p.host.empty()) info.addresses = observer_.RemoteAddresses(p.host, p.pid);
       info.last_step = p.last_step;
       if (p.done) {
         info.phase = "done";
@@ -617,8 +532,7 @@ class DashboardObserver::Impl {
   std::uint64_t version_ = 1;
   bool closed_ = false;
   std::map<std::string, RunState> runs_;
-  Domain domain_;
-  std::vector<std::unique_ptr<AnyReader>> readers_;  // after everything they write to
+  observe::Observer observer_;  // after everything its handlers write to
 };
 
 DashboardObserver::DashboardObserver(const DdsOptions& dds) : impl_(std::make_unique<Impl>(dds)) {}

@@ -74,12 +74,14 @@ bool Given(const RunOptions& options, const std::string& option) {
 /// run) are said once to be ignored.
 void RefuseIgnoredOptions(const RunOptions& options, const Scenario& scenario) {
   // --mode monolithic and --mode reference: one solve of the whole system in this process.
-  const bool monolithic = options.mode != "cosim";
-  const bool dds = !monolithic && options.transport == "dds";
+  const RunMode run_mode = ParseRunMode(options.mode, "--mode");
+  const RunTransport transport = ParseRunTransport(options.transport, "--transport");
+  const bool monolithic = run_mode != RunMode::kCosim;
+  const bool dds = TransportOf(run_mode, transport) == RunTransport::kDds;
   const std::string mode = "--mode " + options.mode;
   const std::string kind =
       monolithic ? mode + " (one solve in this process)" : std::string("--transport inproc");
-  if (monolithic && Given(options, "--transport") && options.transport == "dds") {
+  if (monolithic && Given(options, "--transport") && transport == RunTransport::kDds) {
     throw ConfigError(fmt::format(
         "--transport dds: {} is one solve in this process; leave --transport away, or use "
         "--mode cosim",
@@ -156,7 +158,10 @@ int Run(const RunOptions& options) {
                "kneecosim: {} sets no key: every default applies (the paper's scenario{})\n",
                options.scenario_file, options.overrides.empty() ? "" : " with the --set overrides");
   }
-  const bool dds = options.mode == "cosim" && options.transport == "dds";
+  const RunMode mode = ParseRunMode(options.mode, "--mode");
+  const RunTransport transport =
+      TransportOf(mode, ParseRunTransport(options.transport, "--transport"));
+  const bool dds = transport == RunTransport::kDds;
   DdsOptions dds_options;
   dds_options.domain_id = options.domain;
   dds_options.transport = ParseDdsTransport(options.dds_transport);
@@ -191,16 +196,22 @@ int Run(const RunOptions& options) {
   description.scenario = scenario;
   description.scenario_file = options.scenario_file;
   description.overrides = options.overrides;
-  description.mode = options.mode;
-  description.transport = options.mode == "cosim" ? options.transport : "none";
+  description.mode = mode;
+  description.transport = transport;
   description.make_plots = !options.no_plots;
   description.build_id = BuildId();
   description.checkpoint_interval_s = options.checkpoint_interval_s;
   description.paths_only = options.quiet;
   description.show_progress = !options.quiet;
   const auto make_stepper = [&](const Scenario& point, std::size_t point_index) {
-    if (options.mode == "monolithic") return MonolithicStepper(point);
-    if (options.mode == "reference") return ReferenceStepper(point);
+    switch (mode) {
+      case RunMode::kMonolithic:
+        return MonolithicStepper(point);
+      case RunMode::kReference:
+        return ReferenceStepper(point);
+      case RunMode::kCosim:
+        break;
+    }
     if (dds) return LocalDdsStepper(point, dds_options, kDefaultGrantLead, point_index);
     return InProcessStepper(point, options.pace);
   };
@@ -411,13 +422,15 @@ int main(int argc, char** argv) {
   run->add_option("--transport", run_options.transport,
                   "dds: orchestrator, left leg, right leg and crank as four processes over Fast "
                   "DDS (default); inproc: all participants in this process")
-      ->check(OneOf({"dds", "inproc"}));
+      ->check(OneOf(
+          {RunTransportName(RunTransport::kDds), RunTransportName(RunTransport::kInProcess)}));
   run->add_option("--mode", run_options.mode,
                   "cosim: the three participants co-simulated; monolithic: one CVODE solve of "
                   "the whole system at cosim.rtol/atol; reference: the whole system with an "
                   "8th-order Runge-Kutta at rtol 1e-13, atol 1e-15 (slow: what errors are "
                   "measured against)")
-      ->check(OneOf({"cosim", "monolithic", "reference"}));
+      ->check(OneOf({RunModeName(RunMode::kCosim), RunModeName(RunMode::kMonolithic),
+                     RunModeName(RunMode::kReference)}));
   run->add_option("--domain", run_options.domain, "DDS domain id")->check(WholeNumberIn(0, 232));
   run->add_option("--dds-transport", run_options.dds_transport, kDdsTransportHelp)
       ->check(OneOf(DdsTransportChoices()));

@@ -76,16 +76,13 @@ Field Number(const char* name, double value) { return {name, value}; }
 Field Integer(const char* name, std::int64_t value) { return {name, value}; }
 Field Boolean(const char* name, bool value) { return {name, value}; }
 
+/// The role's name (RoleName), or "role<N>" for an enumerator this build does not know.
 std::string RoleText(RoleId role) {
-  switch (role) {
-    case ROLE_LEFT_LEG:
-      return "left_leg";
-    case ROLE_RIGHT_LEG:
-      return "right_leg";
-    case ROLE_CRANK:
-      return "crank";
+  try {
+    return RoleName(FromWire(role));
+  } catch (const ProtocolError&) {
+    return fmt::format("role{}", static_cast<int>(role));
   }
-  return fmt::format("role{}", static_cast<int>(role));
 }
 
 // One Decode per wire type: the IDL fields in IDL order (the crank's arrays split by side).

@@ -1,4 +1,4 @@
-add_library(kneecosim_orchestrator_core checkpoint_file.cpp participants.cpp output.cpp progress.cpp run_recorder.cpp sweep.cpp)
+add_library(kneecosim_orchestrator_core checkpoint_file.cpp run_kind.cpp participants.cpp output.cpp progress.cpp run_recorder.cpp sweep.cpp)
 kneecosim_plumbing_sources(checkpoint_file.cpp run_recorder.cpp sweep.cpp main.cpp dds_run.cpp
                            launcher.cpp resume.cpp)
 target_link_libraries(kneecosim_orchestrator_core

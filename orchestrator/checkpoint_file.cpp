@@ -116,8 +116,8 @@ std::string CheckpointToJson(const CheckpointFile& f) {
   json["scenario_file"] = f.scenario_file;
   json["overrides"] = f.overrides;
   json["scenario_hash"] = f.scenario_hash;
-  json["mode"] = f.mode;
-  json["transport"] = f.transport;
+  json["mode"] = RunModeName(f.mode);
+  json["transport"] = RunTransportName(f.transport);
   json["dds"] = f.dds;
   json["window"] = f.checkpoint.point.window;
   json["step"] = f.checkpoint.point.step;
@@ -147,8 +147,8 @@ CheckpointFile CheckpointFromJson(const std::string& text, const std::string& so
     f.scenario_file = json.at("scenario_file").get<std::string>();
     f.overrides = json.at("overrides").get<std::vector<std::string>>();
     f.scenario_hash = json.at("scenario_hash").get<std::string>();
-    f.mode = json.at("mode").get<std::string>();
-    f.transport = json.at("transport").get<std::string>();
+    f.mode = ParseRunMode(json.at("mode").get<std::string>(), "mode");
+    f.transport = ParseRunTransport(json.at("transport").get<std::string>(), "transport");
     f.dds = json.at("dds");
     f.checkpoint.point.window = json.at("window").get<std::int64_t>();
     f.checkpoint.point.step = json.at("step").get<std::int64_t>();

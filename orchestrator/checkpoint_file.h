@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "orchestrator/run_kind.h"
 #include "runtime/window_driver.h"
 
 namespace kneecosim {
@@ -28,8 +29,8 @@ struct CheckpointFile {
   std::string scenario_file;
   std::vector<std::string> overrides;
   std::string scenario_hash;
-  std::string mode = "cosim";
-  std::string transport = "inproc";                               ///< inproc | dds
+  RunMode mode = RunMode::kCosim;
+  RunTransport transport = RunTransport::kInProcess;
   nlohmann::ordered_json dds = nlohmann::ordered_json::object();  ///< domain, transport, ...
   RecorderCheckpoint checkpoint;
   std::uint64_t trajectory_bytes = 0;  ///< trajectory.csv.partial's size up to row point.step

@@ -16,6 +16,7 @@
 #include "dds/shm_cleanup.h"
 #include "model/errors.h"
 #include "orchestrator/output.h"
+#include "orchestrator/run_kind.h"
 #include "process/signals.h"
 
 extern char** environ;
@@ -70,8 +71,8 @@ void RecordLostOrchestrator(const DdsLaunch& launch, pid_t pid, const std::strin
   nlohmann::ordered_json json;
   json["scenario_file"] = launch.scenario_file.string();
   json["overrides"] = launch.overrides;
-  json["mode"] = "cosim";
-  json["transport"] = "dds";
+  json["mode"] = RunModeName(RunMode::kCosim);
+  json["transport"] = RunTransportName(RunTransport::kDds);
   json["run_id"] = launch.options.run_id;
   json["steps"] = rows > 0 ? rows - 1 : 0;
   json["rows"] = rows;

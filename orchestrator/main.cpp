@@ -133,8 +133,8 @@ int Run(Options& options) {
   description.scenario = scenario;
   description.scenario_file = options.scenario_file;
   description.overrides = options.overrides;
-  description.mode = "cosim";
-  description.transport = "dds";
+  description.mode = RunMode::kCosim;
+  description.transport = RunTransport::kDds;
   description.run_id = options.dds.run_id;
   description.make_plots = !options.no_plots;
   description.build_id = BuildId();

@@ -31,9 +31,9 @@ void CheckResumable(const CheckpointFile& checkpoint, const Scenario& scenario,
         "changed since the run started; restore it, or start a new run",
         file, checkpoint.scenario_hash, checkpoint.scenario_file, hash));
   }
-  if (checkpoint.mode != "cosim") {
-    throw ConfigError(
-        fmt::format("{}: mode = {}: only co-simulation runs resume", file, checkpoint.mode));
+  if (checkpoint.mode != RunMode::kCosim) {
+    throw ConfigError(fmt::format("{}: mode = {}: only co-simulation runs resume", file,
+                                  RunModeName(checkpoint.mode)));
   }
 }
 
@@ -91,7 +91,7 @@ int ResumeRun(const ResumeOptions& options) {
              folder.string(), checkpoint->checkpoint.point.step, scenario.StepCount(),
              checkpoint->written_at);
 
-  if (checkpoint->transport == "dds") {
+  if (checkpoint->transport == RunTransport::kDds) {
     DdsLaunch launch;
     launch.scenario_file = checkpoint->scenario_file;
     launch.overrides = checkpoint->overrides;

@@ -158,8 +158,8 @@ RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
   json["scenario_file"] = description.scenario_file.string();
   json["overrides"] = description.overrides;
   json["scenario_hash"] = ScenarioHash(scenario);
-  json["mode"] = description.mode;
-  json["transport"] = description.transport;
+  json["mode"] = RunModeName(description.mode);
+  json["transport"] = RunTransportName(description.transport);
   if (!description.run_id.empty()) json["run_id"] = description.run_id;
   json["started_at"] = UtcTimestamp();
 
@@ -248,7 +248,7 @@ RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
     policy.Written(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   };
   const StepIo io{sink, progress,
-                  description.mode == "cosim" ? on_checkpoint : CheckpointCallback{},
+                  description.mode == RunMode::kCosim ? on_checkpoint : CheckpointCallback{},
                   description.resume != nullptr ? &description.resume->checkpoint : nullptr,
                   WaitUntilOrStopped};
   try {
@@ -268,7 +268,7 @@ RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
   json["wall_time_s"] = 0.0;  // set once the plots are drawn
   json["loop_wall_time_s"] = result.stats.loop_wall_time_s;
   json["steps_per_second"] = result.stats.StepsPerSecond();
-  if (description.mode == "cosim") {
+  if (description.mode == RunMode::kCosim) {
     json["checkpoints"] = {{"every_steps", scenario.CheckpointSteps()},
                            {"interval_s", description.checkpoint_interval_s},
                            {"written", policy.written()},
@@ -283,17 +283,17 @@ RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
       result.completed ? result.trajectory_sha256 : Sha256OfFile(result.trajectory);
   json["status"] = result.completed ? "completed" : "aborted";
   if (!result.completed) json["reason"] = result.error;
-  if (description.mode == "cosim") json["scheme"] = SchemeJson(scenario, result.stats);
+  if (description.mode == RunMode::kCosim) json["scheme"] = SchemeJson(scenario, result.stats);
   for (auto& [key, value] : extra.items()) json[key] = value;
   json["parameters"] = nlohmann::ordered_json::parse(ScenarioToJson(scenario));
 
   const auto plots_started = std::chrono::steady_clock::now();
   if (result.completed && description.make_plots) {
     const bool crank = CrankCoupled(scenario);
-    if (DrawTrajectoryPlot(
-            result.trajectory, folder / "trajectory.png",
-            fmt::format("{} ({}, {})", scenario.name, description.mode, description.transport),
-            crank)) {
+    if (DrawTrajectoryPlot(result.trajectory, folder / "trajectory.png",
+                           fmt::format("{} ({}, {})", scenario.name, RunModeName(description.mode),
+                                       RunTransportName(description.transport)),
+                           crank)) {
       json["plots"] = {"trajectory.png"};
     }
   }
@@ -324,7 +324,7 @@ RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
         fmt::print("{}: {} steps in {:.3f} s ({:.0f} steps/s)\n", scenario.name, result.stats.steps,
                    result.stats.loop_wall_time_s, result.stats.StepsPerSecond());
       }
-      if (description.mode == "cosim") PrintScheme(scenario, result.stats);
+      if (description.mode == RunMode::kCosim) PrintScheme(scenario, result.stats);
       fmt::print("trajectory: {}\nrun record: {}\n", result.trajectory.string(),
                  (folder / "run.json").string());
       if (json.contains("plots"))

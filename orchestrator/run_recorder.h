@@ -11,6 +11,7 @@
 
 #include "orchestrator/checkpoint_file.h"
 #include "orchestrator/output.h"
+#include "orchestrator/run_kind.h"
 #include "runtime/lockstep.h"
 #include "runtime/scenario.h"
 
@@ -21,8 +22,8 @@ struct RunDescription {
   Scenario scenario;
   std::filesystem::path scenario_file;
   std::vector<std::string> overrides;  ///< the --set assignments given, as typed
-  std::string mode = "cosim";          ///< cosim | monolithic
-  std::string transport = "inproc";    ///< inproc | dds
+  RunMode mode = RunMode::kCosim;
+  RunTransport transport = RunTransport::kInProcess;
   std::string run_id;
   bool make_plots = true;
   bool quiet = false;         ///< no summary on stdout

@@ -218,7 +218,7 @@ bool RunSweep(const RunDescription& description, const fs::path& folder,
                       short_key,
                       "--title",
                       fmt::format("{}: sweep of {} ({})", description.scenario.name, sweep.key,
-                                  description.mode)};
+                                  RunModeName(description.mode))};
     plot.arguments.insert(plot.arguments.end(), plot_runs.begin(), plot_runs.end());
     if (plot_server->Draw(plot)) {
       json["plots"] = {figure + "_overlay.png"};

@@ -4,7 +4,7 @@ include(GoogleTest)
 add_executable(kneecosim_unit_tests
   unit/torque_drive_test.cpp unit/crank_knee_test.cpp unit/cvode_integrator_test.cpp
   unit/scenario_loader_test.cpp unit/runtime_test.cpp
-  unit/one_step_integrator_test.cpp unit/core_test.cpp)
+  unit/one_step_integrator_test.cpp unit/core_test.cpp unit/run_kind_test.cpp)
 target_link_libraries(kneecosim_unit_tests PRIVATE kneecosim_orchestrator_core GTest::gtest_main)
 gtest_discover_tests(kneecosim_unit_tests PROPERTIES LABELS unit TIMEOUT 60)
 

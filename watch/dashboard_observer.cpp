@@ -24,6 +24,7 @@
 
 #include "dds/observer.h"
 #include "model/errors.h"
+#include "runtime/messages.h"
 
 namespace kneecosim::dashboard {
 
@@ -39,14 +40,13 @@ constexpr std::chrono::milliseconds kRateWindow{2000};
 /// of another role was lost: BEST_EFFORT).
 constexpr std::int64_t kPendingHorizonSteps = 4096;
 
-/// The role slot of a role's name (0 left leg, 1 right leg, 2 crank); -1 if unknown.
+/// The role slot of a role's name (its Role: 0 left leg, 1 right leg, 2 crank); -1 if unknown.
 int RoleIndex(const std::string& role) {
-  if (role == "left_leg") return 0;
-  if (role == "right_leg") return 1;
-  if (role == "crank") return 2;
+  for (const Role r : kAllRoles) {
+    if (RoleName(r) == role) return static_cast<int>(r);
+  }
   return -1;
 }
-constexpr std::array<const char*, 3> kRoleNames = {"left_leg", "right_leg", "crank"};
 
 /// A trajectory row being filled by the three roles' waveforms: per role, the (window,
 /// iteration) its values come from (iteration -1: none yet).
@@ -455,14 +455,14 @@ class DashboardObserver::Impl {
       any_stepping = any_stepping || p.stepping;
       any_seen = any_seen || p.seen;
       if (p.left_before_end) {
-        lost += (lost.empty() ? "" : ", ") + std::string(kRoleNames[i]);
+        lost += (lost.empty() ? "" : ", ") + RoleName(kAllRoles[i]);
       }
     }
     for (std::size_t i = 0; i < run.participants.size(); ++i) {
       const ParticipantState& p = run.participants[i];
       if (!p.seen) continue;
       ParticipantInfo info;
-      info.role = kRoleNames[i];
+      info.role = RoleName(kAllRoles[i]);
       info.host = p.host;
       info.pid = p.pid;
       if (!p.host.empty()) info.addresses = observer_.RemoteAddresses(p.host, p.pid);

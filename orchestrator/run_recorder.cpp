@@ -8,6 +8,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <set>
 #include <vector>
 
 #include "config/scenario_loader.h"
@@ -145,13 +146,9 @@ void PrintScheme(const Scenario& scenario, const SteppingStats& stats) {
       s.ExchangesPerStep(stats.steps), s.max_residual_accepted, scenario.cosim.tolerance);
 }
 
-}  // namespace
-
-RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
-                      const Stepper& stepper) {
+/// run.json's fields known before the stepping.
+nlohmann::ordered_json RunJsonHead(const RunDescription& description) {
   const Scenario& scenario = description.scenario;
-  RecordedRun result;
-  const auto started = std::chrono::steady_clock::now();
   nlohmann::ordered_json json;
   json["kneecosim_version"] = KNEECOSIM_VERSION;
   json["scenario"] = scenario.name;
@@ -162,107 +159,131 @@ RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
   json["transport"] = RunTransportName(description.transport);
   if (!description.run_id.empty()) json["run_id"] = description.run_id;
   json["started_at"] = UtcTimestamp();
+  return json;
+}
 
-  std::unique_ptr<TrajectoryWriter> writer_owner =
-      description.resume != nullptr ? std::make_unique<TrajectoryWriter>(
-                                          folder, description.resume->checkpoint.point.step + 1,
-                                          description.resume->trajectory_bytes)
-                                    : std::make_unique<TrajectoryWriter>(folder);
-  TrajectoryWriter& writer = *writer_owner;
-  std::map<std::int64_t, TrajectoryRow> marks;
-  std::map<std::int64_t, bool> wanted;
-  for (const std::int64_t step : SummarySteps(scenario)) wanted[step] = true;
-  const RowSink sink = [&](std::int64_t step, const TrajectoryRow& row) {
-    if (step < writer.rows()) return;  // recomputed after a rollback: the same bytes, written
-    writer.Write(row);
-    if (wanted.contains(step)) marks[step] = row;
-  };
-  ProgressLine progress_line(scenario.name, scenario.StepCount(), scenario.cosim.step_s);
-  // A stop signal (process/signals.h) ends the stepping here, on the error path below.
-  const ProgressCallback progress = [&](const Progress& p) {
-    ThrowIfStopRequested();
-    if (description.show_progress) progress_line.Update(p.steps_done, p.window, p.iteration);
-  };
+/// The resumes of the run so far: the checkpoint's, and this one if it is one.
+nlohmann::ordered_json Resumes(const RunDescription& description) {
+  if (description.resume == nullptr) return nlohmann::ordered_json::array();
+  nlohmann::ordered_json resumes = description.resume->resumes;
+  resumes.push_back({{"from_step", description.resume->checkpoint.point.step},
+                     {"from_window", description.resume->checkpoint.point.window},
+                     {"previous_run_id", description.resume->run_id},
+                     {"checkpoint_written_at", description.resume->written_at},
+                     {"resumed_at", UtcTimestamp()}});
+  return resumes;
+}
 
-  nlohmann::ordered_json participants = LocalParticipants();
-  nlohmann::ordered_json extra = nlohmann::ordered_json::object();
-
-  // Checkpoints: every restart point in memory, the newest in the file at most every
-  // checkpoint_interval_s (and when the run aborts), the rows up to it flushed first.
-  const double loop_before =
-      description.resume != nullptr ? description.resume->loop_wall_time_s : 0.0;
-  nlohmann::ordered_json resumes =
-      description.resume != nullptr ? description.resume->resumes : nlohmann::ordered_json::array();
-  if (description.resume != nullptr) {
-    resumes.push_back({{"from_step", description.resume->checkpoint.point.step},
-                       {"from_window", description.resume->checkpoint.point.window},
-                       {"previous_run_id", description.resume->run_id},
-                       {"checkpoint_written_at", description.resume->written_at},
-                       {"resumed_at", UtcTimestamp()}});
+/// The checkpoint file of a run: every restart point passes through it; the newest goes to
+/// the file at most every checkpoint_interval_s (and when the run aborts), the rows up to it
+/// flushed first.
+class CheckpointRecorder {
+ public:
+  CheckpointRecorder(const RunDescription& description, const fs::path& folder,
+                     const nlohmann::ordered_json& resumes, TrajectoryWriter& writer,
+                     const nlohmann::ordered_json& extra)
+      : folder_(folder),
+        writer_(writer),
+        extra_(extra),
+        policy_(description.checkpoint_interval_s),
+        loop_before_(description.resume != nullptr ? description.resume->loop_wall_time_s : 0.0),
+        written_step_(description.resume != nullptr ? description.resume->checkpoint.point.step
+                                                    : -1),
+        loop_started_(std::chrono::steady_clock::now()) {
+    // What every checkpoint file of this run says besides its restart point.
+    file_.build_id = description.build_id;
+    file_.run_id = description.run_id;
+    // Absolute: kneecosim resume may run from another folder.
+    file_.scenario_file = description.scenario_file.empty()
+                              ? std::string()
+                              : fs::absolute(description.scenario_file).lexically_normal().string();
+    file_.overrides = description.overrides;
+    file_.scenario_hash = ScenarioHash(description.scenario);
+    file_.mode = description.mode;
+    file_.transport = description.transport;
+    file_.dds = description.dds;
+    file_.resumes = resumes;
   }
-  CheckpointPolicy policy(description.checkpoint_interval_s);
-  CheckpointFile file;  // what every checkpoint file of this run says besides its restart point
-  file.build_id = description.build_id;
-  file.run_id = description.run_id;
-  // Absolute: kneecosim resume may run from another folder.
-  file.scenario_file = description.scenario_file.empty()
-                           ? std::string()
-                           : fs::absolute(description.scenario_file).lexically_normal().string();
-  file.overrides = description.overrides;
-  file.scenario_hash = ScenarioHash(scenario);
-  file.mode = description.mode;
-  file.transport = description.transport;
-  file.dds = description.dds;
-  file.resumes = resumes;
-  // trajectory.csv.partial's length at each restart point passed since the last file written
-  // (a point passed again after a rollback has later rows behind it already).
-  std::map<std::int64_t, std::uint64_t> bytes_at;
-  std::int64_t written_step =
-      description.resume != nullptr ? description.resume->checkpoint.point.step : -1;
-  const auto loop_started = std::chrono::steady_clock::now();
-  const CheckpointCallback on_checkpoint = [&](std::int64_t step,
-                                               const std::function<RecorderCheckpoint()>& take,
-                                               bool final) {
-    if (step + 1 == writer.rows()) bytes_at.emplace(step, writer.bytes());
-    if (step <= written_step || (!final && !policy.Due())) return;
-    const auto bytes = bytes_at.find(step);
-    if (bytes == bytes_at.end()) return;  // its length is not known: keep the file there is
+
+  /// The stepping's CheckpointCallback.
+  CheckpointCallback Callback() {
+    return [this](std::int64_t step, const std::function<RecorderCheckpoint()>& take, bool final) {
+      Passed(step, take, final);
+    };
+  }
+  const CheckpointPolicy& policy() const { return policy_; }
+  /// The newest restart point in the file (-1: none).
+  std::int64_t written_step() const { return written_step_; }
+  double loop_before() const { return loop_before_; }
+
+ private:
+  void Passed(std::int64_t step, const std::function<RecorderCheckpoint()>& take, bool final) {
+    if (step + 1 == writer_.rows()) bytes_at_.emplace(step, writer_.bytes());
+    if (step <= written_step_ || (!final && !policy_.Due())) return;
+    const auto bytes = bytes_at_.find(step);
+    if (bytes == bytes_at_.end()) return;  // its length is not known: keep the file there is
     const auto t0 = std::chrono::steady_clock::now();
     try {
-      writer.Flush();
-      file.checkpoint = take();
-      file.trajectory_bytes = bytes->second;
-      file.loop_wall_time_s =
-          loop_before + std::chrono::duration<double>(t0 - loop_started).count();
-      file.restarts =
-          extra.contains("restarts") ? extra["restarts"] : nlohmann::ordered_json::array();
-      file.written_at = UtcTimestamp();
-      WriteCheckpoint(folder, file);
+      writer_.Flush();
+      file_.checkpoint = take();
+      file_.trajectory_bytes = bytes->second;
+      file_.loop_wall_time_s =
+          loop_before_ + std::chrono::duration<double>(t0 - loop_started_).count();
+      file_.restarts =
+          extra_.contains("restarts") ? extra_["restarts"] : nlohmann::ordered_json::array();
+      file_.written_at = UtcTimestamp();
+      WriteCheckpoint(folder_, file_);
     } catch (const std::exception& error) {
       // A checkpoint is worth less than the run: said, and tried again at the next one.
       fmt::print(stderr, "kneecosim: cannot write the checkpoint: {}\n", error.what());
       return;
     }
-    written_step = step;
-    bytes_at.erase(bytes_at.begin(), bytes_at.upper_bound(step));
-    policy.Written(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-  };
-  const StepIo io{sink, progress,
-                  description.mode == RunMode::kCosim ? on_checkpoint : CheckpointCallback{},
-                  description.resume != nullptr ? &description.resume->checkpoint : nullptr,
-                  WaitUntilOrStopped};
-  try {
-    result.stats = stepper(io, participants, extra);
-    progress_line.Finish();
-    result.trajectory = writer.Commit();
-    result.trajectory_sha256 = Sha256OfFile(result.trajectory);
-    result.completed = true;
-    RemoveCheckpoint(folder);  // complete: nothing to go on from
-  } catch (const std::exception& error) {
-    progress_line.Finish();
-    result.error = ExplainFailure(error.what());
-    result.trajectory = writer.Abandon();
+    written_step_ = step;
+    bytes_at_.erase(bytes_at_.begin(), bytes_at_.upper_bound(step));
+    policy_.Written(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   }
+
+  const fs::path folder_;
+  TrajectoryWriter& writer_;
+  const nlohmann::ordered_json& extra_;
+  CheckpointPolicy policy_;
+  CheckpointFile file_;
+  const double loop_before_;
+  /// trajectory.csv.partial's length at each restart point passed since the last file written
+  /// (a point passed again after a rollback has later rows behind it already).
+  std::map<std::int64_t, std::uint64_t> bytes_at_;
+  std::int64_t written_step_;
+  const std::chrono::steady_clock::time_point loop_started_;
+};
+
+/// The trajectory file of a run (a resumed one goes on with its partial file), and the rows the
+/// summary shows.
+struct TrajectoryRecorder {
+  explicit TrajectoryRecorder(const RunDescription& description, const fs::path& folder)
+      : writer(description.resume != nullptr
+                   ? TrajectoryWriter(folder, description.resume->checkpoint.point.step + 1,
+                                      description.resume->trajectory_bytes)
+                   : TrajectoryWriter(folder)) {
+    for (const std::int64_t step : SummarySteps(description.scenario)) wanted.insert(step);
+  }
+  RowSink Sink() {
+    return [this](std::int64_t step, const TrajectoryRow& row) {
+      if (step < writer.rows()) return;  // recomputed after a rollback: the same bytes, written
+      writer.Write(row);
+      if (wanted.contains(step)) marks[step] = row;
+    };
+  }
+  TrajectoryWriter writer;
+  std::set<std::int64_t> wanted;
+  std::map<std::int64_t, TrajectoryRow> marks;
+};
+
+/// run.json's fields of the outcome.
+void AddOutcome(nlohmann::ordered_json& json, const RunDescription& description,
+                const RecordedRun& result, const TrajectoryWriter& writer,
+                const CheckpointRecorder& checkpoints, const nlohmann::ordered_json& resumes,
+                const nlohmann::ordered_json& participants, const nlohmann::ordered_json& extra) {
+  const Scenario& scenario = description.scenario;
   json["steps"] = result.completed ? result.stats.steps : writer.rows() > 0 ? writer.rows() - 1 : 0;
   json["rows"] = writer.rows();
   json["wall_time_s"] = 0.0;  // set once the plots are drawn
@@ -271,11 +292,13 @@ RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
   if (description.mode == RunMode::kCosim) {
     json["checkpoints"] = {{"every_steps", scenario.CheckpointSteps()},
                            {"interval_s", description.checkpoint_interval_s},
-                           {"written", policy.written()},
-                           {"write_seconds", policy.seconds()},
+                           {"written", checkpoints.policy().written()},
+                           {"write_seconds", checkpoints.policy().seconds()},
                            {"file", result.completed ? "" : kCheckpointFileName}};
     if (!resumes.empty()) json["resumes"] = resumes;
-    if (description.resume != nullptr) json["loop_wall_time_s_before_resume"] = loop_before;
+    if (description.resume != nullptr) {
+      json["loop_wall_time_s_before_resume"] = checkpoints.loop_before();
+    }
   }
   json["participants"] = participants;
   json["trajectory"] = result.trajectory.filename().string();
@@ -284,82 +307,140 @@ RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
   json["status"] = result.completed ? "completed" : "aborted";
   if (!result.completed) json["reason"] = result.error;
   if (description.mode == RunMode::kCosim) json["scheme"] = SchemeJson(scenario, result.stats);
-  for (auto& [key, value] : extra.items()) json[key] = value;
+  for (const auto& [key, value] : extra.items()) json[key] = value;
   json["parameters"] = nlohmann::ordered_json::parse(ScenarioToJson(scenario));
+}
 
-  const auto plots_started = std::chrono::steady_clock::now();
-  if (result.completed && description.make_plots) {
-    const bool crank = CrankCoupled(scenario);
-    if (DrawTrajectoryPlot(result.trajectory, folder / "trajectory.png",
-                           fmt::format("{} ({}, {})", scenario.name, RunModeName(description.mode),
-                                       RunTransportName(description.transport)),
-                           crank)) {
-      json["plots"] = {"trajectory.png"};
-    }
-  }
-  // The whole run as its user waits for it, plots included (loop_wall_time_s: the stepping).
-  const std::chrono::duration<double> wall = std::chrono::steady_clock::now() - started;
-  json["wall_time_s"] = wall.count();
-  if (json.contains("plots")) {
+/// trajectory.png of a completed run, named in run.json's "plots"; the time it took too.
+void DrawPlots(nlohmann::ordered_json& json, const RunDescription& description,
+               const RecordedRun& result, const fs::path& folder) {
+  if (!result.completed || !description.make_plots) return;
+  const auto started = std::chrono::steady_clock::now();
+  if (DrawTrajectoryPlot(
+          result.trajectory, folder / "trajectory.png",
+          fmt::format("{} ({}, {})", description.scenario.name, RunModeName(description.mode),
+                      RunTransportName(description.transport)),
+          CrankCoupled(description.scenario))) {
+    json["plots"] = {"trajectory.png"};
     // What the plots add to the wall time: drawing after the data are complete.
     json["plots_wall_time_s"] =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - plots_started).count();
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   }
-  WriteRunJson(folder, json);
+}
 
-  if (!description.quiet && description.paths_only && result.completed) {
-    fmt::print("trajectory: {}\nrun record: {}\n", result.trajectory.string(),
-               (folder / "run.json").string());
-    if (json.contains("plots"))
-      fmt::print("plot:       {}\n", (folder / "trajectory.png").string());
-  } else if (!description.quiet) {
-    if (result.completed) {
-      PrintSummary(scenario, marks);
-      if (result.stats.first_step > 0) {
-        fmt::print("{}: {} steps (resumed at step {} of {}) in {:.3f} s ({:.0f} steps/s)\n",
-                   scenario.name, result.stats.steps - result.stats.first_step,
-                   result.stats.first_step, result.stats.steps, result.stats.loop_wall_time_s,
-                   result.stats.StepsPerSecond());
-      } else {
-        fmt::print("{}: {} steps in {:.3f} s ({:.0f} steps/s)\n", scenario.name, result.stats.steps,
-                   result.stats.loop_wall_time_s, result.stats.StepsPerSecond());
-      }
-      if (description.mode == RunMode::kCosim) PrintScheme(scenario, result.stats);
-      fmt::print("trajectory: {}\nrun record: {}\n", result.trajectory.string(),
-                 (folder / "run.json").string());
-      if (json.contains("plots"))
-        fmt::print("plot:       {}\n", (folder / "trajectory.png").string());
-    } else {
-      fmt::print(stderr, "kneecosim: run aborted: {}\npartial output kept in {}\n", result.error,
-                 folder.string());
-      if (result.error.find("did not converge in") != std::string::npos) {
-        // The run is deterministic: resumed, the same window fails the same way. What works is
-        // a new run with more iterations (or a looser tolerance), said as a command to copy.
-        const Scenario defaults;
-        std::string command = "kneecosim run " + description.scenario_file.string();
-        for (const std::string& assignment : description.overrides) {
-          if (assignment.rfind("cosim.max_iterations", 0) != 0 &&
-              assignment.rfind("cosim.tolerance", 0) != 0) {
-            command += " --set " + assignment;
-          }
-        }
-        command +=
-            fmt::format(" --set cosim.max_iterations={}",
-                        std::max(2 * scenario.cosim.max_iterations, defaults.cosim.max_iterations));
-        if (scenario.cosim.tolerance < defaults.cosim.tolerance) {
-          command += fmt::format(" --set cosim.tolerance={:g}", defaults.cosim.tolerance);
-        }
-        fmt::print(
-            stderr,
-            "a resumed run would fail at the same window (runs are deterministic); start "
-            "a new one with more iterations{}: {}\n",
-            scenario.cosim.tolerance < defaults.cosim.tolerance ? " and the default tolerance" : "",
-            command);
-      } else if (written_step >= 0 && fs::exists(folder / kCheckpointFileName)) {
-        fmt::print(stderr, "go on from step {} with: kneecosim resume {}\n", written_step,
-                   folder.string());
+/// The paths of the outputs, on stdout.
+void PrintPaths(const RecordedRun& result, const fs::path& folder,
+                const nlohmann::ordered_json& json) {
+  fmt::print("trajectory: {}\nrun record: {}\n", result.trajectory.string(),
+             (folder / "run.json").string());
+  if (json.contains("plots")) fmt::print("plot:       {}\n", (folder / "trajectory.png").string());
+}
+
+/// A completed run on stdout: the summary rows, the speed, the scheme, the paths.
+void PrintCompleted(const RunDescription& description, const RecordedRun& result,
+                    const std::map<std::int64_t, TrajectoryRow>& marks, const fs::path& folder,
+                    const nlohmann::ordered_json& json) {
+  const Scenario& scenario = description.scenario;
+  const SteppingStats& stats = result.stats;
+  PrintSummary(scenario, marks);
+  if (stats.first_step > 0) {
+    fmt::print("{}: {} steps (resumed at step {} of {}) in {:.3f} s ({:.0f} steps/s)\n",
+               scenario.name, stats.steps - stats.first_step, stats.first_step, stats.steps,
+               stats.loop_wall_time_s, stats.StepsPerSecond());
+  } else {
+    fmt::print("{}: {} steps in {:.3f} s ({:.0f} steps/s)\n", scenario.name, stats.steps,
+               stats.loop_wall_time_s, stats.StepsPerSecond());
+  }
+  if (description.mode == RunMode::kCosim) PrintScheme(scenario, stats);
+  PrintPaths(result, folder, json);
+}
+
+/// An aborted run on stderr: why, where the partial output is, and how to go on.
+void PrintAborted(const RunDescription& description, const RecordedRun& result,
+                  const fs::path& folder, std::int64_t written_step) {
+  const Scenario& scenario = description.scenario;
+  fmt::print(stderr, "kneecosim: run aborted: {}\npartial output kept in {}\n", result.error,
+             folder.string());
+  if (result.error.find("did not converge in") != std::string::npos) {
+    // The run is deterministic: resumed, the same window fails the same way. What works is a
+    // new run with more iterations (or a looser tolerance), said as a command to copy.
+    const Scenario defaults;
+    std::string command = "kneecosim run " + description.scenario_file.string();
+    for (const std::string& assignment : description.overrides) {
+      if (assignment.rfind("cosim.max_iterations", 0) != 0 &&
+          assignment.rfind("cosim.tolerance", 0) != 0) {
+        command += " --set " + assignment;
       }
     }
+    command +=
+        fmt::format(" --set cosim.max_iterations={}",
+                    std::max(2 * scenario.cosim.max_iterations, defaults.cosim.max_iterations));
+    if (scenario.cosim.tolerance < defaults.cosim.tolerance) {
+      command += fmt::format(" --set cosim.tolerance={:g}", defaults.cosim.tolerance);
+    }
+    fmt::print(
+        stderr,
+        "a resumed run would fail at the same window (runs are deterministic); start a "
+        "new one with more iterations{}: {}\n",
+        scenario.cosim.tolerance < defaults.cosim.tolerance ? " and the default tolerance" : "",
+        command);
+  } else if (written_step >= 0 && fs::exists(folder / kCheckpointFileName)) {
+    fmt::print(stderr, "go on from step {} with: kneecosim resume {}\n", written_step,
+               folder.string());
+  }
+}
+
+}  // namespace
+
+RecordedRun RecordRun(const RunDescription& description, const fs::path& folder,
+                      const Stepper& stepper) {
+  const Scenario& scenario = description.scenario;
+  RecordedRun result;
+  const auto started = std::chrono::steady_clock::now();
+  nlohmann::ordered_json json = RunJsonHead(description);
+  TrajectoryRecorder trajectory(description, folder);
+  ProgressLine progress_line(scenario.name, scenario.StepCount(), scenario.cosim.step_s);
+  // A stop signal (process/signals.h) ends the stepping here, on the error path below.
+  const ProgressCallback progress = [&](const Progress& p) {
+    ThrowIfStopRequested();
+    if (description.show_progress) progress_line.Update(p.steps_done, p.window, p.iteration);
+  };
+  nlohmann::ordered_json participants = LocalParticipants();
+  nlohmann::ordered_json extra = nlohmann::ordered_json::object();
+  const nlohmann::ordered_json resumes = Resumes(description);
+  CheckpointRecorder checkpoints(description, folder, resumes, trajectory.writer, extra);
+  const StepIo io{
+      trajectory.Sink(), progress,
+      description.mode == RunMode::kCosim ? checkpoints.Callback() : CheckpointCallback{},
+      description.resume != nullptr ? &description.resume->checkpoint : nullptr,
+      WaitUntilOrStopped};
+  try {
+    result.stats = stepper(io, participants, extra);
+    progress_line.Finish();
+    result.trajectory = trajectory.writer.Commit();
+    result.trajectory_sha256 = Sha256OfFile(result.trajectory);
+    result.completed = true;
+    RemoveCheckpoint(folder);  // complete: nothing to go on from
+  } catch (const std::exception& error) {
+    progress_line.Finish();
+    result.error = ExplainFailure(error.what());
+    result.trajectory = trajectory.writer.Abandon();
+  }
+  AddOutcome(json, description, result, trajectory.writer, checkpoints, resumes, participants,
+             extra);
+  DrawPlots(json, description, result, folder);
+  // The whole run as its user waits for it, plots included (loop_wall_time_s: the stepping).
+  json["wall_time_s"] =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  WriteRunJson(folder, json);
+
+  if (description.quiet) return result;
+  if (!result.completed) {
+    PrintAborted(description, result, folder, checkpoints.written_step());
+  } else if (description.paths_only) {
+    PrintPaths(result, folder, json);
+  } else {
+    PrintCompleted(description, result, trajectory.marks, folder, json);
   }
   return result;
 }

@@ -63,54 +63,65 @@ std::string SayVerdict(const char* knee, bool falls, const std::string& short_ke
          (falls ? " (the paper's claim holds)" : " (the paper's claim does not hold here)");
 }
 
-}  // namespace
+/// The points of a sweep: each its description, folder and stepper.
+struct SweepPoints {
+  std::vector<RunDescription> descriptions;
+  std::vector<fs::path> folders;
+  std::vector<Stepper> steppers;
+};
 
-bool RunSweep(const RunDescription& description, const fs::path& folder,
-              const PointStepperFactory& make_stepper, int jobs) {
+SweepPoints PlanPoints(const RunDescription& description, const fs::path& folder,
+                       const PointStepperFactory& make_stepper, int jobs) {
   const Sweep& sweep = *description.scenario.sweep;
   const std::string short_key = sweep.key.substr(sweep.key.find('.') + 1);
   const std::size_t count = sweep.values.size();
-  // The overlay's plotting process, loading Python and matplotlib while the points step.
-  std::unique_ptr<PlotServer> plot_server;
-  if (description.make_plots) plot_server = std::make_unique<PlotServer>();
-
-  std::vector<RunDescription> point_descriptions(count, description);
-  std::vector<fs::path> point_folders(count);
-  std::vector<Stepper> steppers(count);
+  SweepPoints points{std::vector<RunDescription>(count, description), std::vector<fs::path>(count),
+                     std::vector<Stepper>(count)};
   for (std::size_t i = 0; i < count; ++i) {
-    RunDescription& point = point_descriptions[i];
+    RunDescription& point = points.descriptions[i];
     point.scenario = SweepPoint(description.scenario, i);
     point.quiet = true;
     point.paths_only = false;
     // Progress lines of concurrent points would garble.
     point.show_progress = jobs <= 1 && !description.paths_only;
-    point_folders[i] = folder / fmt::format("{}_{}", short_key, fmt::format("{}", sweep.values[i]));
-    steppers[i] = make_stepper(point.scenario, i);
+    points.folders[i] =
+        folder / fmt::format("{}_{}", short_key, fmt::format("{}", sweep.values[i]));
+    points.steppers[i] = make_stepper(point.scenario, i);
   }
+  return points;
+}
 
-  // Up to `jobs` points at a time; each point owns its participants, solvers and output folder,
-  // so the order in which they run cannot change a byte. Results are read in sweep order below.
-  std::vector<RecordedRun> runs(count);
-  std::vector<char> not_run(count, 0);  // interrupted before the point started
+/// What became of each point.
+struct PointRuns {
+  std::vector<RecordedRun> runs;
+  std::vector<char> not_run;  ///< interrupted before the point started
+};
+
+/// Records up to `jobs` points at a time; each point owns its participants, solvers and output
+/// folder, so the order in which they run cannot change a byte. Results are in sweep order.
+PointRuns RecordPoints(const RunDescription& description, const SweepPoints& points, int jobs) {
+  const Sweep& sweep = *description.scenario.sweep;
+  const std::size_t count = sweep.values.size();
+  PointRuns result{std::vector<RecordedRun>(count), std::vector<char>(count, 0)};
   std::mutex print_mutex;
   std::atomic<std::size_t> next{0};
   const auto work = [&] {
     for (std::size_t i = next++; i < count; i = next++) {
       if (StopSignalReceived() != 0) {
-        not_run[i] = 1;
+        result.not_run[i] = 1;
         continue;
       }
-      fs::create_directory(point_folders[i]);
+      fs::create_directory(points.folders[i]);
       if (!description.paths_only) {
         std::lock_guard lock(print_mutex);
         fmt::print("[{}/{}] {} = {} -> {}\n", i + 1, count, sweep.key, sweep.values[i],
-                   point_folders[i].string());
+                   points.folders[i].string());
         std::fflush(stdout);  // a pipe (| tee) sees each point as it starts
       }
       try {
-        runs[i] = RecordRun(point_descriptions[i], point_folders[i], steppers[i]);
+        result.runs[i] = RecordRun(points.descriptions[i], points.folders[i], points.steppers[i]);
       } catch (const std::exception& error) {  // e.g. the folder cannot be written
-        runs[i].error = error.what();
+        result.runs[i].error = error.what();
       }
     }
   };
@@ -121,6 +132,90 @@ bool RunSweep(const RunDescription& description, const fs::path& folder,
     std::vector<std::jthread> workers;
     for (std::size_t t = 0; t < threads; ++t) workers.emplace_back(work);
   }
+  return result;
+}
+
+/// The peak |q'| of each knee in a trajectory, and whether it is the last row (no peak within
+/// the run: |q'| still growing at t_end).
+struct PointPeak {
+  PeakVelocity peak;
+  bool left_at_end = false, right_at_end = false;
+};
+
+PointPeak PeakOf(double value, const fs::path& trajectory) {
+  PointPeak result{{value, 0.0, 0.0}};
+  const std::vector<TrajectoryRow> rows = ReadTrajectory(trajectory);
+  std::size_t left_at = 0, right_at = 0;
+  for (std::size_t r = 0; r < rows.size(); ++r) {
+    if (std::fabs(rows[r].left_qdot) > result.peak.left_peak_qdot) {
+      result.peak.left_peak_qdot = std::fabs(rows[r].left_qdot);
+      left_at = r;
+    }
+    if (std::fabs(rows[r].right_qdot) > result.peak.right_peak_qdot) {
+      result.peak.right_peak_qdot = std::fabs(rows[r].right_qdot);
+      right_at = r;
+    }
+  }
+  result.left_at_end = !rows.empty() && left_at + 1 == rows.size();
+  result.right_at_end = !rows.empty() && right_at + 1 == rows.size();
+  return result;
+}
+
+/// The force-velocity table: force_velocity.csv next to the runs, and on stdout if `say`.
+void WriteForceVelocityTable(const fs::path& folder, const std::string& short_key,
+                             const std::vector<PeakVelocity>& peaks, bool say) {
+  std::ofstream table(folder / "force_velocity.csv");
+  table << short_key << ",left_peak_abs_qdot,right_peak_abs_qdot\n";
+  if (say) {
+    fmt::print("\npeak |q'| per point (rad/s)\n{:>8}  {:>14}  {:>14}\n", short_key, "left knee",
+               "right knee");
+  }
+  for (const PeakVelocity& p : peaks) {
+    table << fmt::format("{:.17g},{:.17g},{:.17g}\n", p.value, p.left_peak_qdot, p.right_peak_qdot);
+    if (say) {
+      fmt::print("{:>8}  {:>14.8f}  {:>14.8f}\n", p.value, p.left_peak_qdot, p.right_peak_qdot);
+    }
+  }
+}
+
+/// The overlay plot of the completed points (`plot_runs`: "--run VALUE=FILE" pairs), named in
+/// the sweep's run.json.
+void DrawOverlay(const RunDescription& description, const fs::path& folder,
+                 const std::vector<std::string>& plot_runs, PlotServer& plot_server,
+                 nlohmann::ordered_json& json) {
+  const Sweep& sweep = *description.scenario.sweep;
+  const std::string short_key = sweep.key.substr(sweep.key.find('.') + 1);
+  PlotCommand plot;
+  const std::string figure = sweep.figure.empty() ? "fig7" : sweep.figure;
+  plot.arguments = {"sweep",
+                    "--out",
+                    (folder / (figure + "_overlay.png")).string(),
+                    "--figure",
+                    figure,
+                    "--key",
+                    short_key,
+                    "--title",
+                    fmt::format("{}: sweep of {} ({})", description.scenario.name, sweep.key,
+                                RunModeName(description.mode))};
+  plot.arguments.insert(plot.arguments.end(), plot_runs.begin(), plot_runs.end());
+  if (plot_server.Draw(plot)) {
+    json["plots"] = {figure + "_overlay.png"};
+    fmt::print("plot: {}\n", (folder / (figure + "_overlay.png")).string());
+  }
+}
+
+}  // namespace
+
+bool RunSweep(const RunDescription& description, const fs::path& folder,
+              const PointStepperFactory& make_stepper, int jobs) {
+  const Sweep& sweep = *description.scenario.sweep;
+  const std::string short_key = sweep.key.substr(sweep.key.find('.') + 1);
+  const std::size_t count = sweep.values.size();
+  // The overlay's plotting process, loading Python and matplotlib while the points step.
+  std::unique_ptr<PlotServer> plot_server;
+  if (description.make_plots) plot_server = std::make_unique<PlotServer>();
+  const SweepPoints planned = PlanPoints(description, folder, make_stepper, jobs);
+  const PointRuns recorded = RecordPoints(description, planned, jobs);
 
   std::vector<PeakVelocity> peaks;
   std::vector<std::string> left_no_peak, right_no_peak;
@@ -130,14 +225,14 @@ bool RunSweep(const RunDescription& description, const fs::path& folder,
   nlohmann::ordered_json points = nlohmann::ordered_json::array();
   for (std::size_t i = 0; i < count; ++i) {
     const std::string value_text = fmt::format("{}", sweep.values[i]);
-    if (not_run[i] != 0) {
+    if (recorded.not_run[i] != 0) {
       // Interrupted: the points not run yet are listed as such, and the sweep ends.
       points.push_back({{"value", sweep.values[i]}, {"status", "not run"}});
       continue;
     }
-    const RecordedRun& run = runs[i];
+    const RecordedRun& run = recorded.runs[i];
     points.push_back({{"value", sweep.values[i]},
-                      {"folder", point_folders[i].filename().string()},
+                      {"folder", planned.folders[i].filename().string()},
                       {"status", run.completed ? "completed" : "aborted"},
                       {"trajectory_sha256", run.trajectory_sha256}});
     if (!run.completed) {
@@ -147,40 +242,17 @@ bool RunSweep(const RunDescription& description, const fs::path& folder,
       if (StopSignalReceived() != 0) stopped = run.error;
       continue;
     }
-    PeakVelocity peak{sweep.values[i], 0.0, 0.0};
-    const std::vector<TrajectoryRow> rows = ReadTrajectory(run.trajectory);
-    std::size_t left_at = 0, right_at = 0;
-    for (std::size_t r = 0; r < rows.size(); ++r) {
-      if (std::fabs(rows[r].left_qdot) > peak.left_peak_qdot) {
-        peak.left_peak_qdot = std::fabs(rows[r].left_qdot);
-        left_at = r;
-      }
-      if (std::fabs(rows[r].right_qdot) > peak.right_peak_qdot) {
-        peak.right_peak_qdot = std::fabs(rows[r].right_qdot);
-        right_at = r;
-      }
-    }
-    if (!rows.empty() && left_at + 1 == rows.size()) left_no_peak.push_back(value_text);
-    if (!rows.empty() && right_at + 1 == rows.size()) right_no_peak.push_back(value_text);
-    peaks.push_back(peak);
+    const PointPeak peak = PeakOf(sweep.values[i], run.trajectory);
+    if (peak.left_at_end) left_no_peak.push_back(value_text);
+    if (peak.right_at_end) right_no_peak.push_back(value_text);
+    peaks.push_back(peak.peak);
     plot_runs.push_back("--run");
     plot_runs.push_back(fmt::format("{}={}", sweep.values[i], run.trajectory.string()));
   }
 
-  // The force-velocity table: printed, and saved next to the runs.
-  const ForceVelocityVerdict verdict = CheckForceVelocity(peaks);
-  std::ofstream table(folder / "force_velocity.csv");
-  table << short_key << ",left_peak_abs_qdot,right_peak_abs_qdot\n";
   const bool say = !description.paths_only;
-  if (say) {
-    fmt::print("\npeak |q'| per point (rad/s)\n{:>8}  {:>14}  {:>14}\n", short_key, "left knee",
-               "right knee");
-  }
-  for (const PeakVelocity& p : peaks) {
-    table << fmt::format("{:.17g},{:.17g},{:.17g}\n", p.value, p.left_peak_qdot, p.right_peak_qdot);
-    if (say)
-      fmt::print("{:>8}  {:>14.8f}  {:>14.8f}\n", p.value, p.left_peak_qdot, p.right_peak_qdot);
-  }
+  WriteForceVelocityTable(folder, short_key, peaks, say);
+  const ForceVelocityVerdict verdict = CheckForceVelocity(peaks);
   const double t_end_s = description.scenario.cosim.t_end_s;
   std::string left_claim, right_claim;
   const std::string left_line = SayVerdict("left", verdict.left_falls, short_key, sweep.key,
@@ -205,25 +277,8 @@ bool RunSweep(const RunDescription& description, const fs::path& folder,
                             {"right", right_line}};
   json["status"] = all_completed ? "completed" : "aborted";
   if (!stopped.empty()) json["reason"] = stopped;
-
   if (description.make_plots && !plot_runs.empty()) {
-    PlotCommand plot;
-    const std::string figure = sweep.figure.empty() ? "fig7" : sweep.figure;
-    plot.arguments = {"sweep",
-                      "--out",
-                      (folder / (figure + "_overlay.png")).string(),
-                      "--figure",
-                      figure,
-                      "--key",
-                      short_key,
-                      "--title",
-                      fmt::format("{}: sweep of {} ({})", description.scenario.name, sweep.key,
-                                  RunModeName(description.mode))};
-    plot.arguments.insert(plot.arguments.end(), plot_runs.begin(), plot_runs.end());
-    if (plot_server->Draw(plot)) {
-      json["plots"] = {figure + "_overlay.png"};
-      fmt::print("plot: {}\n", (folder / (figure + "_overlay.png")).string());
-    }
+    DrawOverlay(description, folder, plot_runs, *plot_server, json);
   }
   WriteRunJson(folder, json);
   fmt::print("sweep record: {}\n", (folder / "run.json").string());

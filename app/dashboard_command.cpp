@@ -1,4 +1,4 @@
-// `kneecosim dashboard`: the HTTP face of dds/dashboard_observer.h (app/dashboard_command.h).
+// `kneecosim dashboard`: the HTTP face of watch/dashboard_observer.h (app/dashboard_command.h).
 // It knows the observer's plain structs only, never a topic or a wire type.
 
 #include "app/dashboard_command.h"

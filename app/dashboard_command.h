@@ -1,8 +1,8 @@
 #pragma once
 /// @file
-/// `kneecosim dashboard`: a web page that shows every run on a DDS domain live (README.md,
-/// "Watching a run in the browser"). The HTTP side: cpp-httplib serves the page (web/) and
-/// pushes the observer's snapshots (dds/dashboard_observer.h) with Server-Sent Events. GET only:
+/// `kneecosim dashboard`: a web page that shows every run on a DDS domain live
+/// (docs/dashboard.md). The HTTP side: cpp-httplib serves the page (web/) and pushes the
+/// observer's snapshots (watch/dashboard_observer.h) with Server-Sent Events. GET only:
 /// nothing on the page changes anything.
 
 #include <CLI/CLI.hpp>

@@ -1,4 +1,4 @@
-// `kneecosim topics | echo | hz | record`: the command-line face of dds/inspect.h.
+// `kneecosim topics | echo | hz | record`: the command-line face of watch/inspect.h.
 
 #include "app/inspect_commands.h"
 

@@ -1,7 +1,7 @@
 #pragma once
 /// @file
 /// `kneecosim topics | echo | hz | record`: watch a running co-simulation from another terminal
-/// or host (dds/inspect.h, docs/inspection.md). Every command takes `--domain N` and
+/// or host (watch/inspect.h, docs/inspection.md). Every command takes `--domain N` and
 /// `--dds-transport udp|default|shm` like the co-simulation's executables.
 
 #include <CLI/CLI.hpp>

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Waveform iteration against per-step Jacobi (SPEC 3a): speed and accuracy, measured.
+"""Waveform iteration against per-step Jacobi (docs/waveform.md): speed and accuracy, measured.
 
 Two tables and a plot, every figure from the runs of this invocation:
 

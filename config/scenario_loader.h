@@ -2,7 +2,7 @@
 /// @file
 /// Scenario files (TOML, toml++) and --set overrides -> a validated Scenario.
 ///
-/// Tables and keys (SPEC section 4, issue "The model ..."):
+/// Tables and keys (docs/running.md#scenario-keys):
 ///   [scenario] name description
 ///   [model]    x J a b c c_right tau excitation_frequency
 ///   [crank]    inertia damping stiffness link_damping q0 amplitude kinematics

@@ -38,7 +38,7 @@ void ConfigureDiscoveryClient(fdds::DomainParticipantQos& qos, const DiscoverySe
   discovery.discoveryProtocol =
       super_client ? rtps::DiscoveryProtocol_t::SUPER_CLIENT : rtps::DiscoveryProtocol_t::CLIENT;
   discovery.discoveryServer_client_syncperiod = ToDuration(kDiscoverySyncPeriod);
-  // Measurement hook (README.md, "Running on several machines"): KNEECOSIM_DISCOVERY_SYNC_MS=450
+  // Measurement hook (docs/multihost.md): KNEECOSIM_DISCOVERY_SYNC_MS=450
   // gives Fast DDS's default.
   if (const char* sync = std::getenv("KNEECOSIM_DISCOVERY_SYNC_MS"); sync != nullptr) {
     discovery.discoveryServer_client_syncperiod =

@@ -1,9 +1,9 @@
 #pragma once
 /// @file
-/// Internal to dds/: RAII wrappers around the Fast DDS entities kneecosim uses, the QoS of every
-/// topic (README.md, "Over DDS" has the table), and the conversion between wire types and
-/// runtime/messages.h. This is the one header outside generated code that includes fastdds/;
-/// nothing outside dds/ includes it.
+/// Internal to dds/: RAII wrappers around the Fast DDS entities kneecosim uses (each endpoint of
+/// a table topic opened with the table's QoS and only by the processes the table gives it:
+/// dds/topics.h), and the conversion between wire types and runtime/messages.h. This is the one
+/// header outside generated code that includes fastdds/; nothing outside dds/ includes it.
 
 #include <array>
 #include <atomic>
@@ -51,10 +51,10 @@ TopicId StateTopic(Role role);
 inline constexpr std::size_t kMaxWaveformPoints = 1001;
 static_assert(kMaxWaveformPoints >= static_cast<std::size_t>(kMaxWindowSteps));
 
-/// A process whose DDS participant is silent for this long is lost (its endpoints unmatched;
-/// SPEC: a participant notices a lost orchestrator within 2 s).
-/// 750 ms: a kill -9 is noticed within about 0.8 s (README.md, "What happens when..." has the
-/// measured times); announced every 150 ms, five chances per lease even on a loaded machine (any
+/// A process whose DDS participant is silent for this long is lost (its endpoints unmatched; a
+/// participant notices a lost orchestrator within 2 s: docs/design.md).
+/// 750 ms: a kill -9 is noticed within about 0.8 s (docs/faults.md has the measured times);
+/// announced every 150 ms, five chances per lease even on a loaded machine (any
 /// message from the process renews the lease too, and a running participant sends one every step).
 inline constexpr std::chrono::milliseconds kParticipantLease{750};
 inline constexpr std::chrono::milliseconds kParticipantAnnouncement{150};

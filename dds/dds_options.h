@@ -24,8 +24,8 @@ std::string DdsTransportName(DdsTransport transport);
 
 /// What every kneecosim executable uses without --dds-transport: UDPv4 only. Not Fast DDS's
 /// defaults: a process killed with kill -9 while it holds a shared-memory port's lock leaves it
-/// taken, and the port's owner goes deaf (README.md, "Shared memory"); UDP has no such lock and
-/// measured faster than the defaults here (README.md, "Throughput").
+/// taken, and the port's owner goes deaf (docs/faults.md#shared-memory); UDP has no such lock and
+/// measured faster than the defaults here (docs/benchmarks.md).
 inline constexpr const char* kDefaultDdsTransport = "udp";
 /// The --dds-transport choices ("udp", "default", "shm") and help text of every executable.
 std::vector<std::string> DdsTransportChoices();
@@ -60,7 +60,7 @@ struct DdsOptions {
   /// The certificate this process uses with security_dir: the role name for participants,
   /// "orchestrator" for the orchestrator, "observer" for passive tools.
   std::string identity;
-  /// Fast DDS Discovery Server "HOST:PORT" (README.md, "Running on several machines"); empty:
+  /// Fast DDS Discovery Server "HOST:PORT" (docs/multihost.md); empty:
   /// multicast discovery (SIMPLE). With it, this process is a discovery CLIENT of that server
   /// (server id 0).
   std::string discovery_server;

@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// Fast DDS Discovery Server for kneecosim (README.md, "Running on several machines"): discovery
+/// Fast DDS Discovery Server for kneecosim (docs/multihost.md): discovery
 /// without multicast. A server is one DomainParticipant of the SERVER discovery protocol with the
 /// well-known GUID prefix of server id 0 (44.53.00.5f.45.50.52.4f.53.49.4d.41, the prefix
 /// `fast-discovery-server -i 0` uses), listening on one UDPv4 address and port; every kneecosim
@@ -17,7 +17,7 @@ namespace kneecosim {
 
 /// How often a client pings its server (and checks endpoint matching) and how often the server
 /// syncs, until everything is matched. Fast DDS's default 450 ms makes discovery take about 1 s
-/// (measured); 50 ms makes it well under that (README.md, "Running on several machines" has the
+/// (measured); 50 ms makes it well under that (docs/multihost.md has the
 /// figures).
 inline constexpr std::chrono::milliseconds kDiscoverySyncPeriod{50};
 

@@ -26,7 +26,7 @@ namespace {
 
 constexpr std::chrono::milliseconds kDoneTimeout{5000};
 /// Two of the participants' announce resend periods (200 ms): every participant already on the
-/// domain announces within it (README "What happens when...", duplicate role).
+/// domain announces within it (docs/faults.md, duplicate role).
 constexpr std::chrono::milliseconds kRosterSettle{400};
 /// A second process of a role during the run is answered only after this long: a restarted
 /// participant can announce before its predecessor's lease (kParticipantLease) has run out.

@@ -1,7 +1,7 @@
 #pragma once
 /// @file
 /// One participant (left leg, right leg or crank) in its own process over DDS. The protocol
-/// (README.md, "Over DDS"): announce (resent until acknowledged) -> receive the durable run
+/// (docs/protocol.md#protocol): announce (resent until acknowledged) -> receive the durable run
 /// configuration
 /// -> match every reader and writer -> ready (resent until the first grant) -> RunParticipant
 /// with a DDS endpoint (data-driven: a step is taken as soon as its inputs are in and the grant

@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// Bicycle crank with compliant cleats (SPEC section 2; ours, it closes the loop the paper leaves
+/// Bicycle crank with compliant cleats (docs/model.md#the-model; ours, it closes the loop the paper leaves
 /// open). The pedal at crank angle theta asks knee i for a reference angle q_ref_i(theta):
 ///
 ///     cosine map: q_ref_L = q0 + A cos(theta),   q_ref_R = q0 + A cos(theta + pi)
@@ -30,7 +30,7 @@ struct PlanarLegGeometry {
   double hip_y_m = 0.70;
 };
 
-/// Crank, cleat and pedal-map parameters (SPEC section 2 defaults).
+/// Crank, cleat and pedal-map parameters (defaults: docs/running.md#scenario-keys).
 struct CrankParams {
   double inertia = 1.0;          ///< I
   double damping = 0.1;          ///< d_c, ergometer damping

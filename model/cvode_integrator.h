@@ -29,7 +29,7 @@ namespace kneecosim::model {
 using OdeRightHandSide =
     std::function<void(double t, std::span<const double> y, std::span<double> ydot)>;
 
-/// Tolerances of one solve (SPEC default rtol = 1e-10, atol = 1e-12).
+/// Tolerances of one solve (default rtol = 1e-10, atol = 1e-12: docs/model.md#co-simulation-semantics).
 struct IntegratorTolerances {
   double relative = 1e-10;
   double absolute = 1e-12;

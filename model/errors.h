@@ -38,7 +38,7 @@ class ProtocolError : public Error {
   using Error::Error;
 };
 
-/// A window of the waveform iteration did not converge in cosim.max_iterations (SPEC 3a: the
+/// A window of the waveform iteration did not converge in cosim.max_iterations (docs/waveform.md: the
 /// window, its time span, the iterations and each role's residual).
 class ConvergenceError : public Error {
  public:

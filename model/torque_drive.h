@@ -8,7 +8,7 @@
 ///
 /// x is the muscle length change (cm), tau the excitation-contraction delay (s).
 ///
-/// Departures from the paper (SPEC section 1):
+/// Departures from the paper (docs/model.md#the-model):
 /// - Where |v| = 1 the exponent is +-inf: the limits atan(exp(+inf)) = pi/2 and
 ///   atan(exp(-inf)) = 0 are used, and pi/4 at the 0/0 point (x - t v = 0, |v| = 1).
 /// - The kink factor is evaluated without overflow: for z > 0, atan(exp(z)) = pi/2 - atan(exp(-z)).

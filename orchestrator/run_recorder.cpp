@@ -105,7 +105,7 @@ std::string ExplainFailure(const std::string& error) {
       what, error);
 }
 
-/// run.json's "scheme": the co-simulation scheme and what its windows took (SPEC 3a).
+/// run.json's "scheme": the co-simulation scheme and what its windows took (docs/waveform.md).
 nlohmann::ordered_json SchemeJson(const Scenario& scenario, const SteppingStats& stats) {
   const SchemeStats& s = stats.scheme;
   nlohmann::ordered_json json;

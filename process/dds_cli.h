@@ -1,7 +1,7 @@
 #pragma once
 /// @file
 /// The command-line options every kneecosim DDS executable shares for multi-host runs
-/// (README.md, "Running on several machines"): `--security DIR` and `--discovery-server HOST:PORT`.
+/// (docs/multihost.md): `--security DIR` and `--discovery-server HOST:PORT`.
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>

@@ -25,7 +25,7 @@ struct SharedMemoryCleanupAtExit {
 };
 
 // ---- Test hooks: environment variables read here only, never set by kneecosim itself
-// (README.md, "What happens when..."). They let the fault-injection suite (tests/faults) drive the
+// (docs/faults.md#test-hooks-environment-variables). They let the fault-injection suite (tests/faults) drive the
 // real executables into faults that a correct build never produces.
 
 /// KNEECOSIM_FAULT_INJECT=ROLE:STEP:nan|inf: after step STEP, the participant of ROLE replaces
@@ -162,7 +162,7 @@ int ParticipantMain(Role role, int argc, char** argv, const ParticipantFactory& 
     InstallStopSignalHandlers(SecondStopSignal::kDelivered);
     DdsParticipantNode node(role, options);
     // Test hook: KNEECOSIM_TEST_PROTOCOL_VERSION and KNEECOSIM_TEST_BUILD_ID make this process
-    // announce another identity (README.md, "What happens when...").
+    // announce another identity (docs/faults.md#test-hooks-environment-variables).
     const char* test_protocol = std::getenv("KNEECOSIM_TEST_PROTOCOL_VERSION");
     const char* test_build = std::getenv("KNEECOSIM_TEST_BUILD_ID");
     if (test_protocol != nullptr || test_build != nullptr) {

@@ -25,7 +25,7 @@ struct LegState {
   std::int64_t step = 0;
   double q_rad = 0.0;
   double qdot_rad_s = 0.0;
-  double qddot_rad_s2 = 0.0;  ///< q'' at t_k: with q' it makes q' a Hermite waveform (SPEC 3a)
+  double qddot_rad_s2 = 0.0;  ///< q'' at t_k: with q' it makes q' a Hermite waveform (docs/waveform.md)
   double drive_torque = 0.0;  ///< c T(t, x) (left) or c_R T(t - tau, x) (right): the muscle drive
   double kink_torque = 0.0;   ///< T(t, x) (left) or T(t - tau, x) (right)
   double kink_torque_rate = 0.0;  ///< dT/dt of kink_torque, 1/s
@@ -51,7 +51,7 @@ inline std::int64_t StepOf(const Sample& sample) {
   return std::visit([](const auto& s) { return s.step; }, sample);
 }
 
-/// One participant's outputs over one window in one iteration (SPEC 3a): its samples at the
+/// One participant's outputs over one window in one iteration (docs/waveform.md): its samples at the
 /// window's macro points after the window start, steps first + 1 .. last. Window -1 is the
 /// initial waveform: the state at t_0 (and the left leg's history t_j < 0).
 struct Waveform {

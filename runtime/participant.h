@@ -5,7 +5,7 @@
 /// inside, so the same object runs on the in-process bus and in its own process over DDS and
 /// gives the same bits. It keeps no state between calls but its solver's memory (the steps of
 /// the window being iterated): its state at a window start is its own converged sample there
-/// (an exact restart point, SPEC 3a), and every input comes from the WindowInputs it is handed.
+/// (an exact restart point, docs/design.md), and every input comes from the WindowInputs it is handed.
 
 #include <cstdint>
 #include <span>

@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// Restart points (docs/faults.md): a window start is an exact one (SPEC 3a). A participant
+/// Restart points (docs/faults.md): a window start is an exact one (docs/design.md#the-rules-every-run-keeps). A participant
 /// keeps no state between windows but its converged samples, so a run's whole restart state at
 /// the start of window n (step s = n W) is every role's converged samples that window n and the
 /// ones after it still read: steps s - tau/h - 2 .. s (the tau link reads tau/h steps back,

@@ -30,7 +30,7 @@ struct InitialState {
   bool right_qdot_from_pedals = false;
 };
 
-/// How participants exchange their outputs (SPEC sections 3 and 3a).
+/// How participants exchange their outputs (docs/model.md#co-simulation-semantics, docs/waveform.md).
 enum class CosimScheme {
   kWaveform,  ///< windows of W macro steps, iterated to convergence (the default)
   kJacobi,    ///< one exchange per macro step, inputs held or extrapolated: W = 1, one iteration
@@ -41,7 +41,7 @@ const char* CosimSchemeName(CosimScheme scheme);
 /// The largest window (macro steps): the bound of the wire's waveform sequences.
 inline constexpr std::int64_t kMaxWindowSteps = 1000;
 
-/// Co-simulation settings (SPEC sections 3 and 3a).
+/// Co-simulation settings (docs/model.md#co-simulation-semantics, docs/waveform.md).
 struct CosimSettings {
   double t_end_s = 10.0;
   double step_s = 1e-3;  ///< macro step h

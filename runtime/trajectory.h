@@ -12,7 +12,7 @@
 
 namespace kneecosim {
 
-/// One row of trajectory.csv (SPEC section 4 column order).
+/// One row of trajectory.csv (the column order of docs/running.md#outputs).
 struct TrajectoryRow {
   double t_s = 0.0;
   double left_q = 0.0, left_qdot = 0.0, left_torque = 0.0;

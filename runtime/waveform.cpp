@@ -24,7 +24,7 @@ CouplingPlan::CouplingPlan(const Scenario& scenario) {
   auto& right = inputs_[Index(Role::kRightLeg)];
   auto& crank = inputs_[Index(Role::kCrank)];
   right.push_back(Role::kLeftLeg);  // the tau link
-  // Jacobi reads the crank link whatever its gain: its bytes do not change (SPEC 3a).
+  // Jacobi reads the crank link whatever its gain: its bytes do not change (docs/waveform.md).
   if (crank_coupled_ || !waveform) {
     left.push_back(Role::kCrank);
     right.push_back(Role::kCrank);

@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// Windowed waveform iteration (SPEC section 3a), transport-free.
+/// Windowed waveform iteration (docs/waveform.md), transport-free.
 ///
 /// Window n covers the macro steps [n W, min((n+1) W, N)]. A participant's output over a window
 /// is a Waveform: its samples at the window's macro points, each exchanged signal with its first
@@ -10,7 +10,7 @@
 /// window from its start with the inputs of iteration i - 1. The window is done at the first
 /// iteration in which every residual that counts is <= tolerance.
 ///
-/// Jacobi (SPEC section 3) is the same engine with W = 1 and one iteration: its inputs are
+/// Jacobi (docs/waveform.md) is the same engine with W = 1 and one iteration: its inputs are
 /// only samples of earlier, converged windows (held or extrapolated), so nothing is iterated.
 ///
 /// The structure is exploited statically (CouplingPlan): a link whose gain is zero is not read,

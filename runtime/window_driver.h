@@ -63,7 +63,7 @@ class ParticipantDriver {
   int iteration_ = 1;
 };
 
-/// Iterations per window and exchanges, for run.json and the screen (SPEC 3a).
+/// Iterations per window and exchanges, for run.json and the screen (docs/waveform.md).
 struct SchemeStats {
   std::string scheme;  ///< "waveform" or "jacobi"
   std::int64_t window_steps = 1;

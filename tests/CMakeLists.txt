@@ -44,6 +44,11 @@ add_test(NAME animate
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/animate_test.sh $<TARGET_FILE:kneecosim> ${PROJECT_SOURCE_DIR})
 set_tests_properties(animate PROPERTIES LABELS integration TIMEOUT 180)
 
+# The docs: no dead link or anchor in README.md and docs/, no comment naming a place that is not
+# there (scripts/check-docs.sh), and the checker failing on each kind of problem.
+add_test(NAME check_docs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_docs_test.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(check_docs PROPERTIES LABELS unit TIMEOUT 60)
+
 add_test(NAME plot_script
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/plot_script_test.sh ${PROJECT_SOURCE_DIR}/tools/kneecosim_plot.py)
 set_tests_properties(plot_script PROPERTIES LABELS unit TIMEOUT 120)

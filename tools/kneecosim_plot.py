@@ -398,7 +398,7 @@ def command_compare(args):
     save_png(figure, args.out)
 
 
-# The swept keys' units in the legend: x in cm (SPEC 1) on every entry; J, a, b are in the
+# The swept keys' units in the legend: x in cm (docs/model.md) on every entry; J, a, b are in the
 # paper's normalized units, said once in the legend's title.
 SWEEP_UNITS = {"x": " cm"}
 SWEEP_LEGEND_TITLE = {"J": "J (normalized)", "a": "a (normalized)", "b": "b (normalized)"}

@@ -1,12 +1,12 @@
 #pragma once
 /// @file
 /// Watching a running co-simulation from the outside, as `ros2 topic` does for ROS 2: `kneecosim
-/// topics | echo | hz | record` (README.md, "Watching a run"). Every command runs one *passive* DDS
+/// topics | echo | hz | record` (docs/inspection.md). Every command runs one *passive* DDS
 /// participant, named "kneecosim-observer": it never writes on a protocol topic (so the
 /// orchestrator, which counts announces, never takes it for a participant), and its readers are
 /// BEST_EFFORT on the per-step state and record topics, so that no writer ever waits for it.
 /// `record` alone reads the batched record topics RELIABLE (it must see every step; one sample
-/// per 32 steps, measured cost in README.md, "Watching a run"). No Fast DDS types here.
+/// per 32 steps, measured cost in docs/inspection.md). No Fast DDS types here.
 
 #include <cstdint>
 #include <filesystem>
@@ -17,7 +17,7 @@
 
 namespace kneecosim::inspect {
 
-/// The project's topics (README.md, "Over DDS"), in table order.
+/// The project's topics (dds/topics.h, docs/protocol.md#topics-types-qos), in table order.
 std::vector<std::string> ProjectTopicNames();
 
 /// Throws ConfigError naming `topic` and listing the valid topics unless it is one of them.

@@ -190,7 +190,7 @@ TEST(ForceVelocity, PaperSweepsOfInertiaAndDamping) {
 namespace kneecosim {
 namespace {
 
-// ---- Windowed waveform iteration (SPEC 3a), the default scheme.
+// ---- Windowed waveform iteration (docs/waveform.md), the default scheme.
 
 std::vector<TrajectoryRow> Reference(const Scenario& s) {
   std::vector<TrajectoryRow> rows;
@@ -411,7 +411,7 @@ TEST(Waveform, AStallIsNamedAtOnceWithItsResidualsAndAToleranceThatWorks) {
 
 TEST(Jacobi, BytesOfTheJacobiSchemeDidNotChange) {
   // The SHA-256 of trajectory.csv that the per-step Jacobi scheme gave before waveform
-  // iteration existed (README, "Co-simulation schemes").
+  // iteration existed (docs/waveform.md).
   EXPECT_EQ(CsvSha256(Cosim(LoadScenario(ScenarioPath("paper.toml"), {"cosim.scheme=jacobi"}))),
             "94ef8aaa608495f0495713019975cad1bc67ccc19d41ca666b4b4f7452fb9b56");
   EXPECT_EQ(CsvSha256(Cosim(LoadScenario(ScenarioPath("pedaling.toml"), {"cosim.scheme=jacobi"}))),

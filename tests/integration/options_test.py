@@ -5,7 +5,7 @@ The commands and their options are read from the executables' own --help, so an 
 later is covered without touching this file:
   - every `kneecosim` command (from `kneecosim help`, nested ones such as `security init` too)
     and kneecosim-orchestrator, kneecosim-left-leg, kneecosim-right-leg, kneecosim-crank;
-  - a numeric option must carry one of the project's checks (dds/dds_cli.h: NUMBER>B,
+  - a numeric option must carry one of the project's checks (process/dds_cli.h: NUMBER>B,
     NUMBER>=B, NUMBER>B<=H, WHOLE>=L, WHOLE:L..H); a plain INT or FLOAT fails this test;
   - an option with a fixed set of values must carry CHOICE:a|b; any other option taking text
     must be listed in TEXT_OPTIONS below (so a number in disguise cannot slip through);
@@ -163,12 +163,12 @@ for name, program, words in commands():
     for option, option_type in options(program, words):
         if option_type.startswith("TEXT") and not re.search(r"CHOICE:|NUMBER|WHOLE", option_type):
             check(f"{name} {option}: free text is listed", option in TEXT_OPTIONS,
-                  f"type {option_type}: give it a check (dds/dds_cli.h) or list it in "
+                  f"type {option_type}: give it a check (process/dds_cli.h) or list it in "
                   "TEXT_OPTIONS")
             continue
         values = bad_values(option_type)
         check(f"{name} {option}: checked by the project's validator", values is not None,
-              f"type {option_type}: use NumberAbove, WholeNumberIn or OneOf (dds/dds_cli.h)")
+              f"type {option_type}: use NumberAbove, WholeNumberIn or OneOf (process/dds_cli.h)")
         if values is None:
             continue
         for value in values:

@@ -111,7 +111,7 @@ case $case_name in
       [[ $status -ne 0 && $status -ne 124 ]] || fail "participant $pid exited with $status"
     done
     elapsed=$(echo "$(date +%s.%N) - $killed_at" | bc)
-    # SPEC: noticed within 2 s (measured about 1 s, docs/faults.md); asserted
+    # docs/design.md: noticed within 2 s (measured about 1 s, docs/faults.md); asserted
     # loosely for a loaded 2-core machine running the suite in parallel.
     (($(echo "$elapsed < 5" | bc))) || fail "participants took $elapsed s to notice"
     for name in left-leg right-leg crank; do

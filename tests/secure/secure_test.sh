@@ -71,7 +71,7 @@ run_dds() {
 
 # The secured half of a test whose unsecured control ran first goes to domain + 10 (191-198): on
 # the control's domain, Fast DDS 2.9 was seen to leave a secured handshake unfinished for over
-# 30 s right after the unsecured processes had gone (README.md, "With DDS Security").
+# 30 s right after the unsecured processes had gone (docs/security.md).
 use_secured_domain() { domain=$((domain + 10)); }
 
 # Starts the orchestrator, left leg and right leg secured (run id $1, join timeout $2 s) in the
@@ -202,8 +202,8 @@ print("control run.json: orchestrator ignored", record["unknown_writer_samples_i
 EOF
     use_secured_domain
     # The secured run joins first: with an unsecured participant present from the start, Fast
-    # DDS 2.9 was seen to leave a secured process's handshake unfinished for over 30 s (README.md,
-    # "With DDS Security"). The forger then forges while it steps, until it has ended.
+    # DDS 2.9 was seen to leave a secured process's handshake unfinished for over 30 s
+    # (docs/security.md). The forger then forges while it steps, until it has ended.
     run_dds secured --security "$keys" "${secure_join[@]}" --run-id "$run_id" --pace 5 &
     secured=$!
     pids+=($!)

@@ -82,12 +82,12 @@ assert_no_child_left() {
 assert_aborted_record() {
   local json=$work/run/run.json
   [[ -f $json ]] || fail "no run.json"
-  grep -q '"status": "aborted"' "$json" || fail "run.json does not say aborted"
-  grep -q '"reason": ' "$json" || fail "run.json gives no reason"
+  json_is "$json" status aborted || fail "run.json does not say aborted"
+  json_get "$json" reason >/dev/null || fail "run.json gives no reason"
   [[ -f $work/run/trajectory.csv.partial ]] || fail "the partial trajectory was not kept"
   [[ ! -e $work/run/trajectory.csv ]] || fail "a trajectory.csv looks complete"
   for pattern in "$@"; do
-    grep -q -- "$pattern" "$json" || fail "run.json's reason lacks '$pattern'"
+    json_matches "$json" reason "$pattern" || fail "run.json's reason lacks '$pattern'"
   done
 }
 
@@ -120,7 +120,7 @@ case $case_name in
     less_than "$exited" 5 || fail "the processes took $exited s to exit"
     if [[ $role == orchestrator ]]; then
       assert_aborted_record "kneecosim-orchestrator (pid $victim) was killed by SIGKILL"
-      grep -q "last complete trajectory row written: " "$work/run/run.json" ||
+      json_matches "$work/run/run.json" reason "last complete trajectory row written: " ||
         fail "the record does not give the last row"
     else
       grep -q "lost $role_name ([^ ]* pid $victim)" "$log" || fail "the message lacks host/pid"
@@ -167,11 +167,12 @@ case $case_name in
     sent_at=$(now)
     await_failed_run "$sent_at"
     less_than "$exited" 3 || fail "took $exited s to stop"
-    grep -q '"status": "aborted"' "$work/run/run.json" || fail "the sweep's run.json does not say aborted"
-    grep -q '"reason": "interrupted by SIG'"$signal" "$work/run/run.json" || fail "the sweep's run.json gives no reason"
-    [[ $(grep -c '"status": "not run"' "$work/run/run.json") -eq 3 ]] || fail "the other points are not listed as not run"
+    json_is "$work/run/run.json" status aborted || fail "the sweep's run.json does not say aborted"
+    json_matches "$work/run/run.json" reason "^interrupted by SIG$signal" || fail "the sweep's run.json gives no reason"
+    json_true "$work/run/run.json" 'sum(p["status"] == "not run" for p in d["points"]) == 3' ||
+      fail "the other points are not listed as not run"
     [[ ! -e $work/run/a_2 ]] || fail "a further point ran"
-    grep -q '"status": "aborted"' "$work/run/a_1/run.json" || fail "the point's run.json does not say aborted"
+    json_is "$work/run/a_1/run.json" status aborted || fail "the point's run.json does not say aborted"
     echo "ok: DDS sweep SIG$signal: clean abort in $exited s"
     ;;
 
@@ -318,7 +319,7 @@ case $case_name in
     status=$?
     [[ $status -eq 1 ]] || fail "kneecosim run exited with $status, expected 1"
     assert_aborted_record "${patterns[@]}"
-    echo "ok: $(grep -o '"reason": .*' "$work/run/run.json" | head -c 300)"
+    echo "ok: reason: $(json_get "$work/run/run.json" reason | head -c 300)"
     ;;
 
   isolation)
@@ -333,11 +334,11 @@ case $case_name in
       cmp "$work/inproc/trajectory.csv" "$work/run-$i/trajectory.csv" ||
         fail "run $i differs from the run alone"
     done
-    id1=$(grep -o '"run_id": "[^"]*"' "$work/run-1/run.json")
-    id2=$(grep -o '"run_id": "[^"]*"' "$work/run-2/run.json")
+    id1=$(json_get "$work/run-1/run.json" run_id) || fail "run 1 has no run id"
+    id2=$(json_get "$work/run-2/run.json" run_id) || fail "run 2 has no run id"
     [[ $id1 != "$id2" ]] || fail "both runs have $id1"
-    foreign=$(cat "$work"/run-*/run.json | grep -o '"foreign_samples_ignored": [0-9]*' |
-      grep -o '[0-9]*$' | paste -sd+ | bc)
+    foreign=$(($(json_get "$work/run-1/run.json" foreign_samples_ignored) +
+      $(json_get "$work/run-2/run.json" foreign_samples_ignored)))
     ((foreign > 0)) || fail "neither run counted the other's samples"
     echo "ok: two runs at once on domain $domain, each byte-identical alone ($foreign foreign samples ignored)"
     ;;

@@ -162,10 +162,13 @@ together=$(echo "$first_exit_at - $all_stepping_at" | bc)
 # 5. The checks, counted: every failure is listed, then the summary fails the test.
 reference=$work/inproc/trajectory.csv
 is_victim() { for v in "${victim_runs[@]}"; do [[ $v == "$1" ]] && return 0; done; return 1; }
-restart_entries() { grep -c '"pid_before":' "$work/run-$1/run.json" 2>/dev/null; }
+restart_entries() {
+  python3 -c 'import json, sys; print(len(json.load(open(sys.argv[1])).get("restarts", [])))' \
+    "$work/run-$1/run.json" 2>/dev/null
+}
 for ((i = 1; i <= runs; i++)); do
   check "run $i exits 0 (got ${status[$i]})" test "${status[$i]}" -eq 0
-  check "run $i completed" grep -q '"status": "completed"' "$work/run-$i/run.json"
+  check "run $i completed" json_is "$work/run-$i/run.json" status completed
   check "run $i is byte-identical to the run alone" cmp -s "$reference" "$work/run-$i/trajectory.csv"
   if is_victim "$i"; then
     check "run $i has one restart in run.json (got $(restart_entries "$i"))" \
@@ -181,10 +184,9 @@ done
 for k in "${!victim_runs[@]}"; do
   i=${victim_runs[k]}
   json=$work/run-$i/run.json
-  check "run $i's restart is of ${victim_roles[k]}" grep -q "\"role\": \"${victim_roles[k]//-/_}\"," \
-    <(sed -n '/"restarts": \[/,/^  \]/p' "$json")
-  check "run $i's restart: pid_before ${victim_pids[k]}" grep -q "\"pid_before\": ${victim_pids[k]}," "$json"
-  check "run $i's restart: pid_after ${replacement_pids[k]}" grep -q "\"pid_after\": ${replacement_pids[k]}," "$json"
+  check "run $i's restart is of ${victim_roles[k]}" json_is "$json" restarts.0.role "${victim_roles[k]//-/_}"
+  check "run $i's restart: pid_before ${victim_pids[k]}" json_is "$json" restarts.0.pid_before "${victim_pids[k]}"
+  check "run $i's restart: pid_after ${replacement_pids[k]}" json_is "$json" restarts.0.pid_after "${replacement_pids[k]}"
 done
 
 # No process of the eight runs is left: neither the ones seen (the replacements included) nor
@@ -201,7 +203,7 @@ gone() {
 for ((i = 1; i <= runs; i++)); do
   # shellcheck disable=SC2086
   check "run $i: no process left of${process_ids[$i]}" gone ${process_ids[$i]}
-  run_id=$(grep -o '"run_id": "[^"]*"' "$work/run-$i/run.json" | cut -d'"' -f4)
+  run_id=$(json_get "$work/run-$i/run.json" run_id)
   if [[ -n $run_id ]]; then
     check "run $i: no process with --run-id $run_id" \
       test -z "$(pgrep -f -- "--run-id $run_id( |$)")"
@@ -211,7 +213,7 @@ for ((i = 1; i <= runs; i++)); do
 done
 
 # Field $1 of the first restart in run.json $json (a number).
-field() { grep -o "\"$1\": [-0-9.e]*" "$json" | head -1 | awk '{print $2}'; }
+field() { json_get "$json" "restarts.0.$1"; }
 echo "measured: load $runs runs pace $pace whole $whole s, all eight stepping together $together s"
 for k in "${!victim_runs[@]}"; do
   i=${victim_runs[k]}

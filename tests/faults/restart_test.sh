@@ -384,7 +384,7 @@ assert len(d.get("restarts", [])) == 2, d.get("restarts")' "$role_name"
     grep -q "restarts used (--restarts)" "$log" || fail "the reason is not on stderr"
     assert_nothing_left
     echo "measured: third kill->all exited $exited s"
-    echo "ok: $(grep -o '"reason": .*' "$out/run.json" | head -c 300)"
+    echo "ok: reason: $(json_get "$out/run.json" reason | head -c 300)"
     ;;
 
   orchestrator_resume)

@@ -189,8 +189,8 @@ EOF
     start_run paper --set cosim.t_end=2 --dds-transport "$transport"
     wait_for "$run_pid" 60 || fail "the run failed with record attached"
     wait_for "$record_pid" 30 || fail "record did not finish with the run"
-    grep -q '"stopped_by": "done"' "$work/rec/record.json" || fail "record.json: not stopped by done"
-    grep -q "\"run_id\": \"$run_id\"" "$work/rec/record.json" || fail "record.json: wrong run id"
+    json_is "$work/rec/record.json" stopped_by done || fail "record.json: not stopped by done"
+    json_is "$work/rec/record.json" run_id "$run_id" || fail "record.json: wrong run id"
     python3 - "$work/run/trajectory.csv" "$work/rec" <<'EOF' || fail "recorded states differ from trajectory.csv"
 import csv, sys
 trajectory = list(csv.DictReader(open(sys.argv[1])))

@@ -24,12 +24,14 @@ check "last row is t = 10" test "$(tail -1 a/trajectory.csv | cut -d, -f1)" = "1
 check "no partial file left" test ! -e a/trajectory.csv.partial
 check "plot written" test -s a/trajectory.png
 check "plot is a PNG" test "$(head -c 8 a/trajectory.png | od -An -tx1 | tr -d ' \n')" = 89504e470d0a1a0a
-check "run.json lists the plot" grep -q '"plots_wall_time_s"' a/run.json
-check "run.json completed" grep -q '"status": "completed"' a/run.json
+check "run.json lists the plot" json_is a/run.json plots.0 trajectory.png
+check "run.json times the plot" json_true a/run.json 'd["plots_wall_time_s"] > 0'
+check "run.json completed" json_is a/run.json status completed
 sha=$(sha256sum a/trajectory.csv | cut -d' ' -f1)
-check "run.json has the CSV's SHA-256" grep -q "\"trajectory_sha256\": \"$sha\"" a/run.json
-for field in scenario_hash mode transport steps wall_time_s steps_per_second participants host pid; do
-  check "run.json has $field" grep -q "\"$field\"" a/run.json
+check "run.json has the CSV's SHA-256" json_is a/run.json trajectory_sha256 "$sha"
+for field in scenario_hash mode transport steps wall_time_s steps_per_second participants \
+  participants.0.host participants.0.pid; do
+  check "run.json has $field" json_get a/run.json $field
 done
 
 # kneecosim-plot (a run's plot): bad input is one line, exit 2, no PNG.
@@ -103,7 +105,7 @@ for f in err_domain_word err_domain_range err_join_timeout; do
   check "$f has no 300-digit bound" test "$(grep -c '[0-9]\{30\}' $f)" -eq 0
 done
 "$bin" run "$src/scenarios/paper.toml" --transport inproc --out trimmed --no-plots --set 'model.x = 4' --set cosim.t_end=0.5 > /dev/null
-check "--set 'model.x = 4' is trimmed" grep -q '"x": 4' trimmed/run.json
+check "--set 'model.x = 4' is trimmed" json_is trimmed/run.json parameters.model.x 4
 # Item 14: --out "" refused; run.json records the --set overrides; an empty file says so.
 mkdir case_empty_out
 set +e
@@ -114,8 +116,8 @@ check "--out \"\" exits 2" test $status -eq 2
 check "--out \"\" one line" test "$(wc -l < err_empty_out)" -eq 1
 check "--out \"\" says so" grep -q 'an empty folder name' err_empty_out
 check "--out \"\" creates nothing" test -z "$(ls -A case_empty_out)"
-check "run.json lists the --set overrides" grep -q '"overrides": \[' trimmed/run.json
-check "run.json has the override as typed" grep -qF '"model.x = 4"' trimmed/run.json
+check "run.json lists the --set overrides" json_true trimmed/run.json 'len(d["overrides"]) == 2'
+check "run.json has the override as typed" json_is trimmed/run.json overrides.0 "model.x = 4"
 : > empty.toml
 "$bin" run empty.toml --transport inproc --out empty --no-plots --set cosim.t_end=0.5 > empty.log 2> empty.err
 check "an empty scenario says every default applies" grep -q "empty.toml sets no key: every default applies" empty.err
@@ -135,7 +137,7 @@ check "too big names the free space" grep -q "free: shorten cosim.t_end or raise
 check "--set sweep.values=[1,3] runs two points" test "$(ls -d sv/a_* | tr '\n' ' ')" = "sv/a_1 sv/a_3 "
 "$bin" run "$src/scenarios/paper.toml" --transport inproc --out sk --no-plots --set sweep.key=model.J --set 'sweep.values=[1, 2]' --set cosim.t_end=0.5 > sk.log
 check "--set sweep.key and sweep.values sweep a plain scenario" test "$(ls -d sk/J_* | wc -l)" -eq 2
-check "the sweep's run.json lists its overrides" grep -q 'sweep.key=model.J' sk/run.json
+check "the sweep's run.json lists its overrides" json_true sk/run.json '"sweep.key=model.J" in d["overrides"]'
 bad_case sweep_bad_key "sweep.colour" "$src/scenarios/sweep_fig8_a.toml" --set sweep.colour=red
 # Item 7: every sweep point is validated before the first runs; the message names the file.
 printf '[sweep]\nkey = "cosim.step"\nvalues = [0.001, 0.0005, 0.003]\n' > steps.toml
@@ -205,14 +207,14 @@ for signal in INT TERM HUP; do
   folder=sig$(echo $signal | tr A-Z a-z)
   [[ $signal == INT ]] || signal_run $signal $folder --set cosim.t_end=600
   check "SIG$signal: exit 1" test "${signal_status:-x}" -eq 1
-  check "SIG$signal: run.json aborted" grep -q '"status": "aborted"' $folder/run.json
-  check "SIG$signal: the reason names it" grep -q "\"reason\": \"interrupted by SIG$signal" $folder/run.json
+  check "SIG$signal: run.json aborted" json_is $folder/run.json status aborted
+  check "SIG$signal: the reason names it" json_matches $folder/run.json reason "^interrupted by SIG$signal"
   check "SIG$signal: partial kept, no complete-looking CSV" test -s $folder/trajectory.csv.partial -a ! -e $folder/trajectory.csv
   check "SIG$signal: says so" grep -q "run aborted: interrupted by SIG$signal" $folder.err
 done
 signal_run TERM sigmono --mode monolithic --set cosim.t_end=20000
 check "monolithic SIGTERM: exit 1" test "$signal_status" -eq 1
-check "monolithic SIGTERM: run.json aborted" grep -q '"reason": "interrupted by SIGTERM' sigmono/run.json
+check "monolithic SIGTERM: run.json aborted" json_matches sigmono/run.json reason "^interrupted by SIGTERM"
 
 # Items 1, 15: a sweep, its stdout a file: each point's line arrives as it starts; SIGHUP ends
 # the sweep (no further point) with an aborted sweep run.json.
@@ -232,10 +234,10 @@ wait_for "$pid" 10
 status=$?
 set -e
 check "sweep SIGHUP: exit 1" test $status -eq 1
-check "sweep SIGHUP: run.json aborted" grep -q '"status": "aborted"' sweepsig/run.json
-check "sweep SIGHUP: the reason" grep -q '"reason": "interrupted by SIGHUP' sweepsig/run.json
+check "sweep SIGHUP: run.json aborted" json_is sweepsig/run.json status aborted
+check "sweep SIGHUP: the reason" json_matches sweepsig/run.json reason "^interrupted by SIGHUP"
 check "sweep SIGHUP: no further point ran" test "$(ls -d sweepsig/a_* | wc -l)" -eq 1
-check "sweep SIGHUP: the rest are listed as not run" test "$(grep -c '"status": "not run"' sweepsig/run.json)" -eq 3
+check "sweep SIGHUP: the rest are listed as not run" json_true sweepsig/run.json 'sum(p["status"] == "not run" for p in d["points"]) == 3'
 
 # A numerical fault aborts the run: exit 1, the reason names role and step, partial data kept.
 set +e
@@ -249,12 +251,13 @@ check "solver failure says what to try" grep -q "try values closer to the paper'
 check "solver failure keeps the solver's text" grep -q "Solver: left_leg: ERKStep failed" fault.err
 check "solver failure leaves no complete-looking CSV" test ! -e fault/trajectory.csv
 check "solver failure keeps the partial CSV" test -s fault/trajectory.csv.partial
-check "run.json says aborted" grep -q '"status": "aborted"' fault/run.json
-check "run.json gives the reason" grep -q '"reason": "the solver could not integrate the left knee.*Solver: left_leg: ERKStep failed' fault/run.json
+check "run.json says aborted" json_is fault/run.json status aborted
+check "run.json gives the reason" json_matches fault/run.json reason "^the solver could not integrate the left knee.*Solver: left_leg: ERKStep failed"
 
 # The monolithic reference and a sweep with its force-velocity table.
 "$bin" run "$src/scenarios/pedaling.toml" --mode monolithic --out mono --no-plots > /dev/null
-check "monolithic run.json" grep -q '"mode": "monolithic"' mono/run.json
+check "monolithic run.json" json_is mono/run.json mode monolithic
+check "monolithic run.json: no transport" json_is mono/run.json transport none
 "$bin" run "$src/scenarios/sweep_fig8_a.toml" --transport inproc --out sweep --jobs 2 --set cosim.t_end=4 --set cosim.step=0.002 > sweep.log
 check "sweep has one folder per value" test "$(ls -d sweep/a_* | wc -l)" -eq 4
 check "sweep table" test "$(wc -l < sweep/force_velocity.csv)" -eq 5
@@ -268,7 +271,7 @@ for point in sweep/a_*; do
   check "--jobs 2 = --jobs 1: $point/trajectory.csv" cmp -s "$point/trajectory.csv" "sweep_serial/${point#sweep/}/trajectory.csv"
 done
 check "--jobs 2 = --jobs 1: force_velocity.csv" cmp -s sweep/force_velocity.csv sweep_serial/force_velocity.csv
-check "sweep run.json lists the points in order" test "$(grep -o '"folder": "a_[0-9]*"' sweep/run.json | tr -d '\n')" = '"folder": "a_1""folder": "a_2""folder": "a_5""folder": "a_10"'
+check "sweep run.json lists the points in order" json_true sweep/run.json '[p["folder"] for p in d["points"]] == ["a_1", "a_2", "a_5", "a_10"]'
 # Item 8: the paper's verdict only for J and a, and only when every point has a peak in its run.
 "$bin" run "$src/scenarios/sweep_fig6_x.toml" --transport inproc --out sweepx --no-plots --set cosim.t_end=6 --set cosim.step=0.002 > sweepx.log
 check "a sweep of x: what was measured" grep -q "left knee: peak |q'| .* as x grows" sweepx.log

@@ -45,8 +45,8 @@ for pace in 0.01 1e-300; do
     [[ $status -ne 124 ]] || fail "pace $pace: still running 10 s after SIG$signal"
     less_than "$took" 1.0 || fail "pace $pace: SIG$signal took $took s to end the run (limit 1 s)"
     [[ $status -eq 1 ]] || fail "pace $pace: exit $status after SIG$signal, expected 1"
-    grep -q '"status": "aborted"' "$folder/run.json" || fail "pace $pace: run.json not aborted"
-    grep -q "interrupted by SIG$signal" "$folder/run.json" ||
+    json_is "$folder/run.json" status aborted || fail "pace $pace: run.json not aborted"
+    json_matches "$folder/run.json" reason "interrupted by SIG$signal" ||
       fail "pace $pace: run.json's reason does not name SIG$signal"
     [[ -e $folder/trajectory.csv.partial && ! -e $folder/trajectory.csv ]] ||
       fail "pace $pace: expected the partial trajectory only"

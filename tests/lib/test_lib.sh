@@ -94,3 +94,43 @@ child_pid() {
     sleep 0.02
   done
 }
+
+# JSON files (run.json, record.json, checkpoints) are read with a JSON parser, never grep.
+# json_get FILE PATH: prints the value at PATH (keys and list indices joined by '.', e.g.
+# `status`, `scheme.windows`, `restarts.0.pid_before`): a string as it is, anything else as JSON;
+# returns 1 (printing nothing) if the file or the value is not there.
+json_get() {
+  python3 - "$1" "$2" 2>/dev/null <<'EOF'
+import json, sys
+try:
+    value = json.load(open(sys.argv[1]))
+    for key in sys.argv[2].split("."):
+        value = value[int(key)] if isinstance(value, list) else value[key]
+except (OSError, ValueError, KeyError, IndexError, TypeError):
+    sys.exit(1)
+print(value if isinstance(value, str) else json.dumps(value))
+EOF
+}
+# json_is FILE PATH VALUE: true if the value at PATH (as json_get prints it) is VALUE.
+json_is() {
+  local value
+  value=$(json_get "$1" "$2") && [[ $value == "$3" ]]
+}
+# json_matches FILE PATH REGEX: true if the value at PATH matches the extended regex REGEX.
+json_matches() {
+  local value
+  value=$(json_get "$1" "$2") && [[ $value =~ $3 ]]
+}
+# json_true FILE EXPRESSION [ARGS...]: true if the Python expression holds for the parsed file
+# `d` (further arguments in `args`), e.g. json_true run.json 'len(d["restarts"]) == 1'.
+json_true() {
+  python3 - "$@" 2>/dev/null <<'EOF'
+import json, sys
+try:
+    d = json.load(open(sys.argv[1]))
+    args = sys.argv[3:]
+    sys.exit(0 if eval(sys.argv[2]) else 1)
+except Exception:
+    sys.exit(1)
+EOF
+}

@@ -182,4 +182,4 @@ EOF
   fail "run.json does not list each participant's own address"
 echo "PASS (multihost $variant): byte-identical to inproc in $((SECONDS - start)) s;" \
   "$(grep -o 'all joined and matched [0-9.]* s' "$work/run-orchestrator.log");" \
-  "$(grep -o '"steps_per_second": [0-9]*' "$work/run/run.json")"
+  "steps_per_second $(json_get "$work/run/run.json" steps_per_second)"

@@ -56,9 +56,10 @@ case $case_name in
         fail "dds run $i ($transport) exited non-zero"
       cmp "$work/inproc/trajectory.csv" "$out/trajectory.csv" ||
         fail "dds run $i ($transport): trajectory.csv differs from inproc"
-      grep -q '"status": "completed"' "$out/run.json" || fail "run.json does not say completed"
-      grep -q '"transport": "dds"' "$out/run.json" || fail "run.json does not say dds"
-      [[ $(grep -c '"pid"' "$out/run.json") -eq 3 ]] || fail "run.json lacks the three pids"
+      json_is "$out/run.json" status completed || fail "run.json does not say completed"
+      json_is "$out/run.json" transport dds || fail "run.json does not say dds"
+      json_true "$out/run.json" 'len({p["pid"] for p in d["participants"]}) == 3' ||
+        fail "run.json lacks the three pids"
     done
     echo "ok: $scenario over dds/$transport x$count is byte-identical to inproc"
     ;;
@@ -98,11 +99,8 @@ case $case_name in
       participants+=($!)
       pids+=($!)
     done
-    deadline=$((SECONDS + 20))
-    until grep -q "crank joined" "$work/orchestrator.log" && sleep 0.5; do
-      ((SECONDS < deadline)) || fail "the run did not start"
-      sleep 0.1
-    done
+    # Stepping has started once every participant joined and matched (the first grant follows).
+    wait_for_text "$work/orchestrator.log" "all joined and matched" 20
     kill -9 "$orchestrator"
     killed_at=$(date +%s.%N)
     for pid in "${participants[@]}"; do
@@ -173,7 +171,7 @@ case $case_name in
       "$work/kneecosim.log" || fail "the reason does not name the window and its span"
     grep -Eq "residuals at iteration 2: left_leg [0-9.e-]+, right_leg [0-9.e-]+, crank [0-9.e-]+" \
       "$work/kneecosim.log" || fail "the reason does not give each role's residual"
-    grep -q '"status": "aborted"' "$work/dds/run.json" || fail "run.json does not say aborted"
+    json_is "$work/dds/run.json" status aborted || fail "run.json does not say aborted"
     ls "$work/dds"/trajectory.csv* >/dev/null 2>&1 || fail "no partial trajectory kept"
     # The advice is an action that can succeed (issue 19 item 3): not `kneecosim resume` (the
     # same window would fail again) but a new run, as a command to copy; it converges.

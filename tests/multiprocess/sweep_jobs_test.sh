@@ -20,8 +20,8 @@ check "four points" test "$(ls -d dds/a_* | wc -l)" -eq 4
 for point in serial/a_*; do
   name=${point#serial/}
   check "$name: DDS --jobs 2 = inproc --jobs 1" cmp -s "$point/trajectory.csv" "dds/$name/trajectory.csv"
-  check "$name: over DDS" grep -q '"transport": "dds"' "dds/$name/run.json"
+  check "$name: over DDS" json_is "dds/$name/run.json" transport dds
 done
 check "force_velocity.csv identical" cmp -s serial/force_velocity.csv dds/force_velocity.csv
-check "every point its own run id" test "$(grep -ho '"run_id": "[^"]*"' dds/a_*/run.json | sort -u | wc -l)" -eq 4
+check "every point its own run id" test "$(for f in dds/a_*/run.json; do json_get "$f" run_id; echo; done | sort -u | grep -c .)" -eq 4
 check_summary sweep_jobs

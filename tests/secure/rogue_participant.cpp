@@ -134,6 +134,8 @@ int main(int argc, char** argv) {
     reader_qos.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
     reader_qos.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
     subscriber->create_datareader(topic, reader_qos, &reader_listener);
+    std::printf("reading\n");  // the test starts the run once the reader exists
+    std::fflush(stdout);
     while (Running(deadline)) {
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }

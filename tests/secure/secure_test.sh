@@ -110,9 +110,9 @@ case $case_name in
       fail "secured trajectory.csv differs from inproc"
     cmp "$work/plain/trajectory.csv" "$work/secured/trajectory.csv" ||
       fail "secured trajectory.csv differs from the unsecured DDS run"
-    grep -q '"dds_security": true' "$work/secured/run.json" || fail "run.json does not say secured"
+    json_is "$work/secured/run.json" dds_security true || fail "run.json does not say secured"
     for name in plain secured; do
-      echo "$name: $(grep -o '"steps_per_second": [0-9.]*' "$work/$name/run.json")"
+      echo "$name: steps_per_second $(json_get "$work/$name/run.json" steps_per_second)"
     done
     ;;
 
@@ -135,7 +135,7 @@ case $case_name in
     "$rogue" read "$domain" 6 >"$work/rogue-plain.log" 2>&1 &
     reader=$!
     pids+=($!)
-    sleep 0.5 # the reader subscribes first (not a synchronisation: the run is bounded anyway)
+    wait_for_text "$work/rogue-plain.log" reading 10  # the reader subscribes first
     run_dds plain || fail "unsecured DDS run failed"
     wait_for "$reader" 15 || fail "the control reader failed"
     grep -Eq "matched=[1-9][0-9]* samples=[1-9]" "$work/rogue-plain.log" ||
@@ -272,7 +272,7 @@ EOF
     run_dds ds --discovery-server auto || fail "run with --discovery-server auto failed"
     cmp "$work/inproc/trajectory.csv" "$work/ds/trajectory.csv" ||
       fail "trajectory.csv differs from inproc"
-    grep -q '"dds_discovery": "server 127.0.0.1:' "$work/ds/run.json" ||
+    json_matches "$work/ds/run.json" dds_discovery "^server 127\.0\.0\.1:" ||
       fail "run.json does not record the discovery server"
     ;;
 

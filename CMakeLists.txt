@@ -82,6 +82,7 @@ add_subdirectory(web)
 add_subdirectory(app)
 
 if(KNEECOSIM_BUILD_TESTS)
+  add_subdirectory(bench)  # built with the tests: the main job needs no benchmark
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)

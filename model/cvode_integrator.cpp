@@ -43,13 +43,8 @@ CvodeIntegrator::~CvodeIntegrator() {
 
 void CvodeIntegrator::Check(int flag, const char* call) const {
   if (flag >= 0) return;
-  char* flag_name = CVodeGetReturnFlagName(flag);
-  std::ostringstream message;
-  message << name_ << ": " << call << " failed with flag " << flag << " ("
-          << (flag_name != nullptr ? flag_name : "?") << ") at t = " << time_;
-  if (!last_solver_message_.empty()) message << ": " << last_solver_message_;
-  free(flag_name);
-  throw SolverError(message.str());
+  ThrowSolverCallError(name_, call, flag, CVodeGetReturnFlagName(flag), time_,
+                       last_solver_message_);
 }
 
 void CvodeIntegrator::ErrorHandler(int error_code, const char*, const char* function, char* message,

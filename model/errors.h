@@ -26,6 +26,13 @@ class SolverError : public Error {
   using Error::Error;
 };
 
+/// Throws the SolverError of a failed SUNDIALS call of `owner` (e.g. "left_leg"): the call, its
+/// flag and the flag's name, the time, and the solver's own last message if any. `flag_name` is
+/// the string a *GetReturnFlagName function returned (freed here; may be null).
+[[noreturn]] void ThrowSolverCallError(const std::string& owner, const char* call, int flag,
+                                       char* flag_name, double t_s,
+                                       const std::string& solver_message);
+
 /// A state became NaN or infinite.
 class NumericalError : public Error {
  public:

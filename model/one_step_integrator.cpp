@@ -55,13 +55,8 @@ OneStepIntegrator::~OneStepIntegrator() {
 
 void OneStepIntegrator::Check(int flag, const char* call) const {
   if (flag >= 0) return;
-  char* flag_name = ERKStepGetReturnFlagName(flag);
-  std::ostringstream message;
-  message << name_ << ": " << call << " failed with flag " << flag << " ("
-          << (flag_name != nullptr ? flag_name : "?") << ") at t = " << time_;
-  if (!last_solver_message_.empty()) message << ": " << last_solver_message_;
-  free(flag_name);
-  throw SolverError(message.str());
+  ThrowSolverCallError(name_, call, flag, ERKStepGetReturnFlagName(flag), time_,
+                       last_solver_message_);
 }
 
 void OneStepIntegrator::ErrorHandler(int error_code, const char*, const char* function,

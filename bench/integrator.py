@@ -14,8 +14,8 @@ Three parts, every figure from the runs of this invocation (docs/waveform.md exp
    --baseline BIN the same rows for another build (e.g. main before a change), its runs in turn
    with ours.
 3. Long rides: paper, pedaling and planar at t_end --long-t-end (default 3600), in-process and
-   over DDS: wall time, steps/s, iterations per window, the peak resident memory of the largest
-   process (its own and its children's: for DDS the largest of the four processes), and whether
+   over DDS: wall time, steps/s, iterations per window, the peak resident memory (VmHWM) of the
+   largest process (for DDS the largest of the five: launcher and four), and whether
    both transports gave the same bytes. The same at t_end 60 gives the memory a short ride
    takes: nothing but the CSV may grow with t_end.
 
@@ -71,17 +71,53 @@ class Steal:
         return 100.0 * (steal - self.steal) / max(1, total - self.total)
 
 
+def descendants(pid):
+    """pid and every process below it (from /proc/PID/task/*/children)."""
+    found, pending = [], [pid]
+    while pending:
+        current = pending.pop()
+        found.append(current)
+        try:
+            for task in os.listdir(f"/proc/{current}/task"):
+                with open(f"/proc/{current}/task/{task}/children") as children:
+                    pending.extend(int(c) for c in children.read().split())
+        except OSError:
+            pass  # it ended meanwhile
+    return found
+
+
+def peak_rss_mib(pid):
+    """VmHWM of a process in MiB (0 if it ended)."""
+    try:
+        with open(f"/proc/{pid}/status") as status:
+            for line in status:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    return 0.0
+
+
 def waited(command):
-    """Runs command to its end: (exit status, stderr, wall s, peak RSS in MiB of it and its
-    waited-for children, the largest one)."""
+    """Runs command to its end: (exit status, stderr, wall s, the largest peak resident memory of
+    it and the processes it starts, in MiB). The peaks (VmHWM) are read every 0.1 s while the
+    processes live (getrusage cannot tell: a child forked from this Python process carries its
+    resident memory across exec)."""
     start = time.monotonic()
-    child = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    stderr = child.stderr.read()
-    child.stderr.close()
-    # wait4: the child's usage, its waited-for children included (ru_maxrss: the largest).
-    _, status, usage = os.wait4(child.pid, 0)
-    child.returncode = os.waitstatus_to_exitcode(status)
-    return child.returncode, stderr, time.monotonic() - start, usage.ru_maxrss / 1024.0
+    with tempfile.TemporaryFile(mode="w+") as errors:
+        child = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=errors, text=True)
+        peaks = {}
+        while True:
+            for pid in descendants(child.pid):
+                peaks[pid] = max(peaks.get(pid, 0.0), peak_rss_mib(pid))
+            try:
+                child.wait(timeout=0.1)
+                break
+            except subprocess.TimeoutExpired:
+                pass
+        errors.seek(0)
+        stderr = errors.read()
+    return child.returncode, stderr, time.monotonic() - start, max(peaks.values(), default=0.0)
 
 
 def run(kneecosim, case, arguments, keep_rows=False, plot=False):

@@ -90,13 +90,18 @@ void Domain::CheckAllowed(const topics::Topic& topic, bool writer) const {
                                   ProcessName(process_), writer ? "write" : "read", topic.name));
 }
 
-Domain::Domain(const DdsOptions& options, ProcessSet process)
-    : Domain(options, "kneecosim-" + ProcessName(process)) {
-  process_ = process;
+std::string RunPartition(const std::string& run_id) {
+  return std::string(topics::kRunPartitionPrefix) + run_id;
 }
 
+Domain::Domain(const DdsOptions& options, ProcessSet process)
+    : Domain(options, "kneecosim-" + ProcessName(process), process) {}
+
 Domain::Domain(const DdsOptions& options, const std::string& participant_name)
-    : domain_id_(options.domain_id), transport_(options.transport) {
+    : Domain(options, participant_name, topics::kNobody) {}
+
+Domain::Domain(const DdsOptions& options, const std::string& participant_name, ProcessSet process)
+    : domain_id_(options.domain_id), process_(process), transport_(options.transport) {
   // KNEECOSIM_DDS_LOG=1 shows Fast DDS's warnings (default: errors only).
   if (const char* log = std::getenv("KNEECOSIM_DDS_LOG"); log != nullptr && *log == '1') {
     fdds::Log::SetVerbosity(fdds::Log::Kind::Warning);
@@ -168,11 +173,43 @@ Domain::Domain(const DdsOptions& options, const std::string& participant_name)
   }
   publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
-  if (publisher_ == nullptr || subscriber_ == nullptr) {
+  // Each run in a partition of its own: a process matches only its own run's endpoints (eight
+  // runs on one domain matched each other's 8 x 4 processes, n^2: docs/protocol.md, "One
+  // partition per run"). An observer's subscriber reads every partition ("*" matches any
+  // named partition; the handshake topics, in the default one, are on subscriber_).
+  run_partition_ = process == topics::kObserver ? std::string("*")
+                   : options.run_id.empty()     ? std::string(topics::kJoiningPartition)
+                                                : RunPartition(options.run_id);
+  fdds::PublisherQos run_publisher_qos = fdds::PUBLISHER_QOS_DEFAULT;
+  run_publisher_qos.partition().push_back(run_partition_.c_str());
+  fdds::SubscriberQos run_subscriber_qos = fdds::SUBSCRIBER_QOS_DEFAULT;
+  run_subscriber_qos.partition().push_back(run_partition_.c_str());
+  run_publisher_ = participant_->create_publisher(run_publisher_qos);
+  run_subscriber_ = participant_->create_subscriber(run_subscriber_qos);
+  if (publisher_ == nullptr || subscriber_ == nullptr || run_publisher_ == nullptr ||
+      run_subscriber_ == nullptr) {
     participant_->delete_contained_entities();
     fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
     throw ProtocolError("DDS: cannot create a publisher or subscriber");
   }
+}
+
+void Domain::JoinRun(const std::string& run_id) {
+  const std::string partition = RunPartition(run_id);
+  if (partition == run_partition_ || process_ == topics::kObserver) return;
+  fdds::PublisherQos publisher_qos = run_publisher_->get_qos();
+  publisher_qos.partition().clear();
+  publisher_qos.partition().push_back(partition.c_str());
+  fdds::SubscriberQos subscriber_qos = run_subscriber_->get_qos();
+  subscriber_qos.partition().clear();
+  subscriber_qos.partition().push_back(partition.c_str());
+  if (run_publisher_->set_qos(publisher_qos) != ReturnCode_t::RETCODE_OK ||
+      run_subscriber_->set_qos(subscriber_qos) != ReturnCode_t::RETCODE_OK) {
+    throw ProtocolError(
+        fmt::format("DDS: cannot move the endpoints to the partition {} of run {}{}", partition,
+                    run_id, RefusalHint()));
+  }
+  run_partition_ = partition;
 }
 
 Domain::~Domain() {

@@ -108,6 +108,8 @@ class Domain {
  public:
   /// The participant of a kneecosim process ("kneecosim-<process>"): its endpoints are those
   /// the topic table gives `process` (dds/topics.h).
+  /// Its run-scoped endpoints are in the partition of run options.run_id, or (no run id yet) in
+  /// topics::kJoiningPartition until JoinRun; an observer's read every run's partition.
   Domain(const DdsOptions& options, ProcessSet process);
   /// A participant named `participant_name` that is none of the table's processes (tests).
   Domain(const DdsOptions& options, const std::string& participant_name);
@@ -134,8 +136,25 @@ class Domain {
     return topic;
   }
 
+  /// The publisher and subscriber of the default partition (the handshake topics, and any
+  /// topic outside the table).
   fdds::Publisher* publisher() const { return publisher_; }
   fdds::Subscriber* subscriber() const { return subscriber_; }
+  /// The publisher (subscriber) a table topic is opened on: the run's partition for a
+  /// run-scoped topic (topics::Topic::run_scoped), else the default one. An observer reads
+  /// every partition.
+  fdds::Publisher* PublisherFor(const topics::Topic& topic) const {
+    return topic.run_scoped ? run_publisher_ : publisher_;
+  }
+  fdds::Subscriber* SubscriberFor(const topics::Topic& topic) const {
+    return topic.run_scoped ? run_subscriber_ : subscriber_;
+  }
+  /// Moves the run-scoped endpoints to run `run_id`'s partition (a participant started without
+  /// --run-id learns its run from the acknowledgement); Fast DDS matches them again there.
+  /// Throws ProtocolError if Fast DDS refuses.
+  void JoinRun(const std::string& run_id);
+  /// The partition the run-scoped endpoints are in now.
+  const std::string& run_partition() const { return run_partition_; }
   fdds::DataWriterQos WriterQos(const EndpointQos& qos) const;
   fdds::DataReaderQos ReaderQos(const EndpointQos& qos) const;
   int domain_id() const { return domain_id_; }
@@ -156,6 +175,8 @@ class Domain {
   static std::string LocalHostName();
 
  private:
+  Domain(const DdsOptions& options, const std::string& participant_name, ProcessSet process);
+
   /// Records each discovered participant's addresses (RemoteAddresses).
   class DiscoveryListener final : public fdds::DomainParticipantListener {
    public:
@@ -180,6 +201,9 @@ class Domain {
   fdds::DomainParticipant* participant_ = nullptr;
   fdds::Publisher* publisher_ = nullptr;
   fdds::Subscriber* subscriber_ = nullptr;
+  std::string run_partition_;
+  fdds::Publisher* run_publisher_ = nullptr;
+  fdds::Subscriber* run_subscriber_ = nullptr;
   std::map<std::string, fdds::Topic*> topics_;
   std::set<std::string> registered_types_;
 };
@@ -194,17 +218,22 @@ class Writer final : public fdds::DataWriterListener {
   /// A writer of table topic `id`, with its name and QoS; throws ProtocolError if the table does
   /// not let the domain's process write it.
   Writer(Domain& domain, TopicId id, std::function<void()> on_change = {})
-      : Writer(domain, Allowed(domain, id).name, topics::TopicOf(id).qos, std::move(on_change)) {}
+      : Writer(domain, Allowed(domain, id).name, topics::TopicOf(id).qos, std::move(on_change),
+               domain.PublisherFor(topics::TopicOf(id))) {}
+  /// A writer of a topic outside the table (tests), in the default partition.
   Writer(Domain& domain, const std::string& topic, const EndpointQos& qos,
-         std::function<void()> on_change = {})
-      : domain_(domain), topic_(topic), on_change_(std::move(on_change)) {
-    writer_ = domain_.publisher()->create_datawriter(domain_.GetTopic<PubSubType>(topic),
-                                                     domain_.WriterQos(qos), this);
+         std::function<void()> on_change = {}, fdds::Publisher* publisher = nullptr)
+      : domain_(domain),
+        topic_(topic),
+        on_change_(std::move(on_change)),
+        publisher_(publisher != nullptr ? publisher : domain.publisher()) {
+    writer_ = publisher_->create_datawriter(domain_.GetTopic<PubSubType>(topic),
+                                            domain_.WriterQos(qos), this);
     if (writer_ == nullptr) {
       throw ProtocolError("DDS: cannot create a writer on " + topic + domain_.RefusalHint());
     }
   }
-  ~Writer() override { domain_.publisher()->delete_datawriter(writer_); }
+  ~Writer() override { publisher_->delete_datawriter(writer_); }
   Writer(const Writer&) = delete;
   Writer& operator=(const Writer&) = delete;
 
@@ -243,6 +272,7 @@ class Writer final : public fdds::DataWriterListener {
   Domain& domain_;
   std::string topic_;
   std::function<void()> on_change_;
+  fdds::Publisher* publisher_;
   std::atomic<int> matched_{0};
   MatchedPeers peers_;
   fdds::DataWriter* writer_ = nullptr;
@@ -263,33 +293,37 @@ class Reader final : public fdds::DataReaderListener {
   /// not let the domain's process read it.
   Reader(Domain& domain, TopicId id, std::function<void(const Message&)> on_sample,
          std::function<void()> on_change = {})
-      : Reader(domain, Allowed(domain, id).name, topics::TopicOf(id).qos, std::move(on_sample),
-               std::move(on_change)) {}
+      : Reader(
+            domain, id,
+            [on_sample = std::move(on_sample)](const Message& m, const WriterId&) { on_sample(m); },
+            std::move(on_change)) {}
   Reader(Domain& domain, TopicId id, std::function<void(const Message&, const WriterId&)> on_sample,
          std::function<void()> on_change = {})
       : Reader(domain, Allowed(domain, id).name, topics::TopicOf(id).qos, std::move(on_sample),
-               std::move(on_change)) {}
+               std::move(on_change), domain.SubscriberFor(topics::TopicOf(id))) {}
   Reader(Domain& domain, const std::string& topic, const EndpointQos& qos,
          std::function<void(const Message&)> on_sample, std::function<void()> on_change = {})
       : Reader(
             domain, topic, qos,
             [on_sample = std::move(on_sample)](const Message& m, const WriterId&) { on_sample(m); },
             std::move(on_change)) {}
-  /// As above; `on_sample` also gets the id of the sample's writer.
+  /// As above; `on_sample` also gets the id of the sample's writer. A topic outside the table
+  /// (tests) is read in the default partition.
   Reader(Domain& domain, const std::string& topic, const EndpointQos& qos,
          std::function<void(const Message&, const WriterId&)> on_sample,
-         std::function<void()> on_change = {})
+         std::function<void()> on_change = {}, fdds::Subscriber* subscriber = nullptr)
       : domain_(domain),
         topic_(topic),
         on_sample_(std::move(on_sample)),
-        on_change_(std::move(on_change)) {
-    reader_ = domain_.subscriber()->create_datareader(domain_.GetTopic<PubSubType>(topic),
-                                                      domain_.ReaderQos(qos), this);
+        on_change_(std::move(on_change)),
+        subscriber_(subscriber != nullptr ? subscriber : domain.subscriber()) {
+    reader_ = subscriber_->create_datareader(domain_.GetTopic<PubSubType>(topic),
+                                             domain_.ReaderQos(qos), this);
     if (reader_ == nullptr) {
       throw ProtocolError("DDS: cannot create a reader on " + topic + domain_.RefusalHint());
     }
   }
-  ~Reader() override { domain_.subscriber()->delete_datareader(reader_); }
+  ~Reader() override { subscriber_->delete_datareader(reader_); }
   Reader(const Reader&) = delete;
   Reader& operator=(const Reader&) = delete;
 
@@ -327,6 +361,7 @@ class Reader final : public fdds::DataReaderListener {
   std::string topic_;
   std::function<void(const Message&, const WriterId&)> on_sample_;
   std::function<void()> on_change_;
+  fdds::Subscriber* subscriber_;
   std::atomic<int> matched_{0};
   MatchedPeers peers_;
   fdds::DataReader* reader_ = nullptr;

@@ -260,7 +260,8 @@ class PassiveReader final : public AnyReader, public fdds::DataReaderListener {
       : domain_(domain),
         topic_(topic),
         on_sample_(std::move(on_sample)),
-        on_match_(std::move(on_match)) {
+        on_match_(std::move(on_match)),
+        subscriber_(domain.SubscriberFor(topic)) {
     fdds::DataReaderQos qos = domain.ReaderQos(topic.qos);
     // Never data-sharing: a BEST_EFFORT data-sharing reader of a KEEP_ALL writer was seen to
     // fill the writer's history ("history full" at the crank, seconds after `hz` had exited);
@@ -271,14 +272,13 @@ class PassiveReader final : public AnyReader, public fdds::DataReaderListener {
       qos.reliability().kind = fdds::BEST_EFFORT_RELIABILITY_QOS;
       qos.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
     }
-    reader_ = domain_.subscriber()->create_datareader(domain_.GetTopic<PubSubType>(topic.name), qos,
-                                                      this);
+    reader_ = subscriber_->create_datareader(domain_.GetTopic<PubSubType>(topic.name), qos, this);
     if (reader_ == nullptr) {
       throw ProtocolError(std::string("DDS: cannot create the observer's reader on ") + topic.name +
                           domain_.RefusalHint());
     }
   }
-  ~PassiveReader() override { domain_.subscriber()->delete_datareader(reader_); }
+  ~PassiveReader() override { subscriber_->delete_datareader(reader_); }
   PassiveReader(const PassiveReader&) = delete;
   PassiveReader& operator=(const PassiveReader&) = delete;
 
@@ -303,6 +303,7 @@ class PassiveReader final : public AnyReader, public fdds::DataReaderListener {
   const topics::Topic& topic_;
   SampleHandler on_sample_;
   MatchHandler on_match_;
+  fdds::Subscriber* subscriber_;  ///< every run's partition for a run-scoped topic
   fdds::DataReader* reader_ = nullptr;
 };
 

@@ -328,6 +328,8 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
                                       acknowledgement->reason));
     }
     run_id = acknowledgement->run_id;
+    lock.unlock();
+    domain.JoinRun(run_id);  // its run-scoped endpoints, if it was started without --run-id
   }
 
   ReceivedConfig AwaitConfig() {

@@ -59,8 +59,18 @@ struct Topic {
   /// Per-step traffic (the waveforms): an observer reads it BEST_EFFORT unless asked otherwise,
   /// so that no writer ever waits for it.
   bool per_step;
+  /// Opened in the run's own DDS partition (RunPartition), so that a process matches only the
+  /// endpoints of its own run; the two handshake topics, by which a participant finds its run,
+  /// are in the default partition. Observers read both.
+  bool run_scoped;
   const char* what;  ///< one line for docs and `kneecosim topics`
 };
+
+/// The DDS partition of run `run_id`'s run-scoped topics.
+inline constexpr std::string_view kRunPartitionPrefix = "kneecosim/run/";
+/// What a participant that does not know its run yet opens its run-scoped endpoints in (it
+/// moves them to its run's partition once acknowledged): no run's partition.
+inline constexpr std::string_view kJoiningPartition = "kneecosim/joining";
 
 /// State topics: every waveform must arrive, none overwritten (KEEP_ALL); volatile, because
 /// nobody publishes state before every reader has matched.
@@ -74,28 +84,30 @@ inline constexpr EndpointQos kEveryQos{false, 0};
 
 inline constexpr std::array<Topic, 11> kTopics{{
     {TopicId::kConfig, "kneecosim/config", "kneecosim::RunConfigMsg", kLatestQos, kOrchestrator,
-     kParticipants | kObserver, false, "the run's scenario, protocol and build (durable)"},
+     kParticipants | kObserver, false, true, "the run's scenario, protocol and build (durable)"},
     {TopicId::kAnnounce, "kneecosim/announce", "kneecosim::AnnounceMsg", kHandshakeQos,
-     kParticipants, kOrchestrator | kObserver, false, "a participant asks to take a role"},
+     kParticipants, kOrchestrator | kObserver, false, false, "a participant asks to take a role"},
     {TopicId::kAnnounceAck, "kneecosim/announce_ack", "kneecosim::AnnounceAckMsg", kHandshakeQos,
-     kOrchestrator, kParticipants | kObserver, false, "accepted or refused, with the reason"},
+     kOrchestrator, kParticipants | kObserver, false, false,
+     "accepted or refused, with the reason"},
     {TopicId::kReady, "kneecosim/ready", "kneecosim::ReadyMsg", kHandshakeQos, kParticipants,
-     kOrchestrator | kObserver, false, "a participant has matched every endpoint"},
+     kOrchestrator | kObserver, false, true, "a participant has matched every endpoint"},
     {TopicId::kGrant, "kneecosim/grant", "kneecosim::StepGrantMsg", kLatestQos, kOrchestrator,
-     kParticipants | kObserver, false, "steps that may be taken, the epoch and its roster"},
+     kParticipants | kObserver, false, true, "steps that may be taken, the epoch and its roster"},
     {TopicId::kLeftLegState, "kneecosim/left_leg/state", "kneecosim::LegWaveformMsg", kStateQos,
-     kLeftLeg, kRightLeg | kCrank | kOrchestrator | kObserver, true,
+     kLeftLeg, kRightLeg | kCrank | kOrchestrator | kObserver, true, true,
      "the left leg's waveforms (one sample per window and iteration)"},
     {TopicId::kRightLegState, "kneecosim/right_leg/state", "kneecosim::LegWaveformMsg", kStateQos,
-     kRightLeg, kLeftLeg | kCrank | kOrchestrator | kObserver, true, "the right leg's waveforms"},
+     kRightLeg, kLeftLeg | kCrank | kOrchestrator | kObserver, true, true,
+     "the right leg's waveforms"},
     {TopicId::kCrankState, "kneecosim/crank/state", "kneecosim::CrankWaveformMsg", kStateQos,
-     kCrank, kLeftLeg | kRightLeg | kOrchestrator | kObserver, true, "the crank's waveforms"},
+     kCrank, kLeftLeg | kRightLeg | kOrchestrator | kObserver, true, true, "the crank's waveforms"},
     {TopicId::kDone, "kneecosim/done", "kneecosim::StepDoneMsg", kLatestQos, kParticipants,
-     kOrchestrator | kObserver, false, "a participant ended its loop (durable)"},
+     kOrchestrator | kObserver, false, true, "a participant ended its loop (durable)"},
     {TopicId::kAbort, "kneecosim/abort", "kneecosim::AbortMsg", kEveryQos, kRunProcesses,
-     kRunProcesses | kObserver, false, "the run is over: who and why"},
+     kRunProcesses | kObserver, false, true, "the run is over: who and why"},
     {TopicId::kRollback, "kneecosim/rollback", "kneecosim::RollbackMsg", kLatestQos, kOrchestrator,
-     kParticipants | kObserver, false,
+     kParticipants | kObserver, false, true,
      "every participant goes on from a restart point in a new epoch (durable)"},
 }};
 

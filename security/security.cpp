@@ -102,13 +102,46 @@ std::string DomainsXml(std::string_view indent) {
       indent, kMaxDomainId);
 }
 
-std::string CriteriaXml(std::string_view element, const std::vector<std::string>& topics) {
-  if (topics.empty()) return "";
-  std::string xml = fmt::format("        <{}>\n          <topics>\n", element);
-  for (const std::string& topic : topics) {
-    xml += fmt::format("            <topic>{}</topic>\n", XmlEscape(topic));
+/// The partitions a scope's criteria name (none: the default partition only).
+std::vector<std::string_view> Partitions(PartitionScope scope) {
+  switch (scope) {
+    case PartitionScope::kDefault:
+      return {};
+    case PartitionScope::kRun:
+      return {kRunPartitions.begin(), kRunPartitions.end()};
+    case PartitionScope::kAny:
+      return {"*"};
   }
-  xml += fmt::format("          </topics>\n        </{}>\n", element);
+  return {};
+}
+
+/// One <publish> or <subscribe> criteria per partition scope that `identity` has a topic of,
+/// each with its topics (in kTopicAccess order) and its partitions.
+std::string CriteriaXml(std::string_view element, std::string_view identity,
+                        IdentitySet TopicAccess::*who) {
+  const IdentitySet bit = IdentityBit(identity);
+  std::string xml;
+  for (const PartitionScope scope :
+       {PartitionScope::kDefault, PartitionScope::kRun, PartitionScope::kAny}) {
+    std::string topics;
+    for (const TopicAccess& row : kTopicAccess) {
+      if ((row.*who & bit) != 0 && row.scope == scope) {
+        topics += fmt::format("            <topic>{}</topic>\n", XmlEscape(row.topic));
+      }
+    }
+    if (topics.empty()) continue;
+    xml +=
+        fmt::format("        <{}>\n          <topics>\n{}          </topics>\n", element, topics);
+    const std::vector<std::string_view> partitions = Partitions(scope);
+    if (!partitions.empty()) {
+      xml += "          <partitions>\n";
+      for (const std::string_view partition : partitions) {
+        xml += fmt::format("            <partition>{}</partition>\n", XmlEscape(partition));
+      }
+      xml += "          </partitions>\n";
+    }
+    xml += fmt::format("        </{}>\n", element);
+  }
   return xml;
 }
 
@@ -270,8 +303,8 @@ std::string PermissionsXml(std::chrono::system_clock::time_point not_before,
         "      <default>DENY</default>\n"
         "    </grant>\n",
         identity, XmlEscape(SubjectName(identity)), XmlDateTime(not_before), XmlDateTime(not_after),
-        DomainsXml("        "), CriteriaXml("publish", PublishTopics(identity)),
-        CriteriaXml("subscribe", SubscribeTopics(identity)));
+        DomainsXml("        "), CriteriaXml("publish", identity, &TopicAccess::publishers),
+        CriteriaXml("subscribe", identity, &TopicAccess::subscribers));
   }
   xml += "  </permissions>\n</dds>\n";
   return xml;

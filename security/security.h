@@ -54,12 +54,27 @@ static_assert(kIdentities == topics::kProcessNames);
 /// The topic expression of the governance's one topic rule.
 inline constexpr std::string_view kGovernedTopics = "kneecosim/*";
 
+/// The DDS partitions a row's topics may be used in (permissions name them; a rule without
+/// partitions allows only the default one).
+enum class PartitionScope : std::uint8_t {
+  kDefault,  ///< the handshake topics: the default partition only
+  kRun,      ///< run-scoped topics: kRunPartitions
+  kAny,      ///< the observer: every partition ("*"), the default one included
+};
+/// The partitions of run-scoped topics: any run's, and the one a participant without a run id
+/// waits in (dds/topics.h).
+inline constexpr std::array<std::string_view, 2> kRunPartitions{"kneecosim/run/*",
+                                                                topics::kJoiningPartition};
+static_assert(kRunPartitions[0].substr(0, kRunPartitions[0].size() - 1) ==
+              topics::kRunPartitionPrefix);
+
 /// One row of the access policy: a topic name (or a POSIX fnmatch pattern, as permissions allow)
-/// with the identities that may write it and those that may read it.
+/// with the identities that may write it and those that may read it, and its partitions.
 struct TopicAccess {
   std::string_view topic;
   IdentitySet publishers;
   IdentitySet subscribers;
+  PartitionScope scope = PartitionScope::kDefault;
 };
 
 /// The access policy: every topic of the table (dds/topics.h) with its writers and its readers
@@ -69,9 +84,10 @@ inline constexpr std::array<TopicAccess, topics::kTopics.size() + 1> kTopicAcces
   std::array<TopicAccess, topics::kTopics.size() + 1> access{};
   for (std::size_t i = 0; i < topics::kTopics.size(); ++i) {
     const topics::Topic& topic = topics::kTopics[i];
-    access[i] = {topic.name, topic.writers, topic.readers & ~kObserver};
+    access[i] = {topic.name, topic.writers, topic.readers & ~kObserver,
+                 topic.run_scoped ? PartitionScope::kRun : PartitionScope::kDefault};
   }
-  access.back() = {kGovernedTopics, kNobody, kObserver};
+  access.back() = {kGovernedTopics, kNobody, kObserver, PartitionScope::kAny};
   return access;
 }();
 

@@ -128,5 +128,74 @@ TEST(MatchedPeersTest, WriterAndReaderNameTheParticipantsTheyMatched) {
   EXPECT_EQ(reader_c.matched(), 0);
 }
 
+// One partition per run (dds/topics.h, run_scoped): a run-scoped topic's endpoints match only
+// those of the same run, an observer's match every run's, the handshake topics cross runs (a
+// participant finds its run by them), and a participant started without a run id matches
+// nobody's run-scoped endpoints until it joins one. The run ids carry this process's pid.
+TEST(RunPartitionTest, AProcessMatchesOnlyItsOwnRunAndAnObserverEveryRun) {
+  using dds_internal::Domain;
+  using topics::TopicId;
+  const std::string pid = std::to_string(::getpid());
+  DdsOptions run_a = TestOptions();
+  run_a.run_id = "partition-a-" + pid;
+  DdsOptions run_b = TestOptions();
+  run_b.run_id = "partition-b-" + pid;
+  Domain crank_a(run_a, topics::kCrank);
+  Domain orchestrator_a(run_a, topics::kOrchestrator);
+  Domain left_a(run_a, topics::kLeftLeg);
+  Domain left_b(run_b, topics::kLeftLeg);
+  Domain joining(TestOptions(), topics::kLeftLeg);
+  Domain observer(TestOptions(), topics::kObserver);
+  EXPECT_EQ(crank_a.run_partition(), "kneecosim/run/" + run_a.run_id);
+  EXPECT_EQ(joining.run_partition(), topics::kJoiningPartition);
+
+  Events events;
+  int received_b = 0;
+  std::mutex received_mutex;
+  Writer<CrankWaveformMsgPubSubType> writer(crank_a, TopicId::kCrankState, events.Notifier());
+  const auto reader = [&](Domain& domain, int* received) {
+    return std::make_unique<Reader<CrankWaveformMsgPubSubType>>(
+        domain, TopicId::kCrankState,
+        [&, received](const CrankWaveformMsg&) {
+          if (received != nullptr) {
+            std::lock_guard lock(received_mutex);
+            ++*received;
+          }
+          events.Notify();
+        },
+        events.Notifier());
+  };
+  int received_a = 0, received_observer = 0;
+  auto reader_a = reader(left_a, &received_a);
+  auto reader_b = reader(left_b, &received_b);
+  auto reader_joining = reader(joining, nullptr);
+  auto reader_observer = reader(observer, &received_observer);
+  // The handshake: left_b's announce reaches run a's orchestrator.
+  Writer<AnnounceMsgPubSubType> announce_b(left_b, TopicId::kAnnounce, events.Notifier());
+  Reader<AnnounceMsgPubSubType> announce_reader_a(
+      orchestrator_a, TopicId::kAnnounce, [](const AnnounceMsg&) {}, events.Notifier());
+
+  ASSERT_TRUE(events.WaitFor([&] {
+    return writer.MatchedWith(left_a.participant_id()) &&
+           writer.MatchedWith(observer.participant_id()) &&
+           announce_b.MatchedWith(orchestrator_a.participant_id());
+  })) << "run a's reader, the observer and the handshake";
+  CrankWaveformMsg sample;
+  writer.Write(sample);
+  ASSERT_TRUE(events.WaitFor([&] {
+    std::lock_guard lock(received_mutex);
+    return received_a == 1 && received_observer == 1;
+  }));
+  // The joining participant moves to run a: matched there, after run b's reader was created.
+  joining.JoinRun(run_a.run_id);
+  EXPECT_EQ(joining.run_partition(), "kneecosim/run/" + run_a.run_id);
+  ASSERT_TRUE(events.WaitFor([&] { return writer.MatchedWith(joining.participant_id()); }))
+      << "JoinRun did not move the reader to run a's partition";
+  EXPECT_FALSE(writer.MatchedWith(left_b.participant_id())) << "run b matched run a's writer";
+  EXPECT_FALSE(reader_b->MatchedWith(crank_a.participant_id()));
+  std::lock_guard lock(received_mutex);
+  EXPECT_EQ(received_b, 0) << "run b got run a's sample";
+}
+
 }  // namespace
 }  // namespace kneecosim

@@ -30,14 +30,15 @@ case_name=load_eight_runs
 start_work
 
 runs=8
-# Eight runs on one domain cost about n^2: their 32 DDS participants all match each other's
-# topics (every run ignores the other runs' samples) and announce themselves every 150 ms, so
-# idling alone the eight keep about 40 % of the two cores busy (one run: 5 %). Pace 0.125 (80 s
-# for the 10 simulated seconds, 125 steps/s a run) keeps the two cores at about 75 % while the
-# eight step together for a minute; unpaced or at pace 1 the eight saturate the cores (each at
-# ~170 steps/s), and then live participants miss their 750 ms lease, replacements need more
-# than the 10 s rejoin timeout and Fast DDS 2.9 aborts in PDP::check_remote_participant_liveliness
-# (an assertion), so that runs nobody killed restart or abort.
+# Each run's topics are in a DDS partition of its own (docs/protocol.md, "One partition per
+# run"), so a run's processes match only each other; the 32 DDS participants still discover and
+# announce themselves to each other every 150 ms (idle, the eight keep about 5 % of the two
+# cores busy: bench/shared_domain.py). Pace 0.125 (80 s for the 10 simulated seconds, 125
+# steps/s a run) keeps the eight stepping together for a minute with room to spare on two
+# cores; before the partitions, when every run matched every run's endpoints, paced less they
+# saturated the cores, live participants missed their 750 ms lease and Fast DDS 2.9 aborted in
+# PDP::check_remote_participant_liveliness (an assertion), so that runs nobody killed restarted
+# or aborted (seen in CI even at 0.125).
 pace=0.125
 # The two victims: run 3's left leg and run 6's crank.
 victim_runs=(3 6)

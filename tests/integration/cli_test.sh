@@ -105,7 +105,7 @@ for f in err_domain_word err_domain_range err_join_timeout; do
   check "$f has no 300-digit bound" test "$(grep -c '[0-9]\{30\}' $f)" -eq 0
 done
 "$bin" run "$src/scenarios/paper.toml" --transport inproc --out trimmed --no-plots --set 'model.x = 4' --set cosim.t_end=0.5 > /dev/null
-check "--set 'model.x = 4' is trimmed" json_is trimmed/run.json parameters.model.x 4
+check "--set 'model.x = 4' is trimmed" json_true trimmed/run.json 'd["parameters"]["model"]["x"] == 4'
 # Item 14: --out "" refused; run.json records the --set overrides; an empty file says so.
 mkdir case_empty_out
 set +e

@@ -116,10 +116,11 @@ json_is() {
   local value
   value=$(json_get "$1" "$2") && [[ $value == "$3" ]]
 }
-# json_matches FILE PATH REGEX: true if the value at PATH matches the extended regex REGEX.
+# json_matches FILE PATH REGEX: true if a line of the value at PATH matches REGEX, a grep basic
+# regex (parentheses are plain characters).
 json_matches() {
   local value
-  value=$(json_get "$1" "$2") && [[ $value =~ $3 ]]
+  value=$(json_get "$1" "$2") && grep -q -- "$3" <<<"$value"
 }
 # json_true FILE EXPRESSION [ARGS...]: true if the Python expression holds for the parsed file
 # `d` (further arguments in `args`), e.g. json_true run.json 'len(d["restarts"]) == 1'.

@@ -129,7 +129,10 @@ int main(int argc, char** argv) {
   CountingReader reader_listener;
   CountingWriter writer_listener;
   if (mode == "read") {
-    fdds::Subscriber* subscriber = participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+    // Every run's partition (dds/topics.h: the state topics are run-scoped): a rogue would.
+    fdds::SubscriberQos subscriber_qos = fdds::SUBSCRIBER_QOS_DEFAULT;
+    subscriber_qos.partition().push_back("*");
+    fdds::Subscriber* subscriber = participant->create_subscriber(subscriber_qos);
     fdds::DataReaderQos reader_qos = fdds::DATAREADER_QOS_DEFAULT;
     reader_qos.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
     reader_qos.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
@@ -140,7 +143,9 @@ int main(int argc, char** argv) {
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
   } else {
-    fdds::Publisher* publisher = participant->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+    fdds::PublisherQos publisher_qos = fdds::PUBLISHER_QOS_DEFAULT;
+    publisher_qos.partition().push_back("*");
+    fdds::Publisher* publisher = participant->create_publisher(publisher_qos);
     fdds::DataWriterQos writer_qos = fdds::DATAWRITER_QOS_DEFAULT;
     writer_qos.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
     writer_qos.durability().kind = fdds::VOLATILE_DURABILITY_QOS;

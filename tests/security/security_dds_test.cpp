@@ -78,6 +78,8 @@ constexpr milliseconds kEventTimeout{15000};
 constexpr milliseconds kSilence{3000};
 
 constexpr const char* kLeftLegState = topics::TopicName(topics::TopicId::kLeftLegState);
+/// The partition the run-scoped topics are opened in here (as a node of run "test" would).
+constexpr const char* kTestRunPartition = "kneecosim/run/test";
 
 /// A domain id per run (and per test) so that parallel runs do not meet: 150-229.
 int TestDomain(int offset) { return 150 + static_cast<int>(::getpid() % 20) * 4 + offset; }
@@ -199,6 +201,13 @@ class TestParticipant final : public fdds::DomainParticipantListener {
     if (participant_ == nullptr) return;
     publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
     subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+    // The run-scoped topics (dds/topics.h) in a run's partition, as the nodes open them.
+    fdds::PublisherQos run_publisher_qos = fdds::PUBLISHER_QOS_DEFAULT;
+    run_publisher_qos.partition().push_back(kTestRunPartition);
+    fdds::SubscriberQos run_subscriber_qos = fdds::SUBSCRIBER_QOS_DEFAULT;
+    run_subscriber_qos.partition().push_back(kTestRunPartition);
+    run_publisher_ = participant_->create_publisher(run_publisher_qos);
+    run_subscriber_ = participant_->create_subscriber(run_subscriber_qos);
     fdds::TypeSupport type(new CounterType());
     registered_ = type.register_type(participant_) == ReturnCode_t::RETCODE_OK;
   }
@@ -213,7 +222,7 @@ class TestParticipant final : public fdds::DomainParticipantListener {
   /// False if Fast DDS refused the participant or its publisher, subscriber or type.
   bool ok() const {
     return participant_ != nullptr && publisher_ != nullptr && subscriber_ != nullptr &&
-           registered_;
+           run_publisher_ != nullptr && run_subscriber_ != nullptr && registered_;
   }
 
   /// The topic `name` (created on first use); nullptr if Fast DDS refuses it.
@@ -224,26 +233,39 @@ class TestParticipant final : public fdds::DomainParticipantListener {
     return participant_->create_topic(name, "kneecosim_test::Counter", fdds::TOPIC_QOS_DEFAULT);
   }
 
-  /// A RELIABLE, TRANSIENT_LOCAL writer; its probe's `writer` is nullptr if Fast DDS refused it.
+  /// A RELIABLE, TRANSIENT_LOCAL writer, in the run's partition if the table's topic is
+  /// run-scoped (or `default_partition` is false); its probe's `writer` is nullptr if Fast DDS
+  /// refused it.
   WriterProbe& CreateWriter(const std::string& topic_name) {
+    const topics::Topic* row = topics::FindTopic(topic_name);
+    return CreateWriter(topic_name, row == nullptr || !row->run_scoped);
+  }
+  WriterProbe& CreateWriter(const std::string& topic_name, bool default_partition) {
     WriterProbe& probe = *writer_probes_.emplace_back(std::make_unique<WriterProbe>());
     if (fdds::Topic* topic = GetTopic(topic_name)) {
       fdds::DataWriterQos qos = fdds::DATAWRITER_QOS_DEFAULT;
       qos.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
       qos.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
-      probe.writer = publisher_->create_datawriter(topic, qos, &probe);
+      probe.writer =
+          (default_partition ? publisher_ : run_publisher_)->create_datawriter(topic, qos, &probe);
     }
     return probe;
   }
 
-  /// A RELIABLE, TRANSIENT_LOCAL reader; its probe's `reader` is nullptr if Fast DDS refused it.
+  /// A RELIABLE, TRANSIENT_LOCAL reader, in the partition as CreateWriter's; its probe's
+  /// `reader` is nullptr if Fast DDS refused it.
   ReaderProbe& CreateReader(const std::string& topic_name) {
+    const topics::Topic* row = topics::FindTopic(topic_name);
+    return CreateReader(topic_name, row == nullptr || !row->run_scoped);
+  }
+  ReaderProbe& CreateReader(const std::string& topic_name, bool default_partition) {
     ReaderProbe& probe = *reader_probes_.emplace_back(std::make_unique<ReaderProbe>());
     if (fdds::Topic* topic = GetTopic(topic_name)) {
       fdds::DataReaderQos qos = fdds::DATAREADER_QOS_DEFAULT;
       qos.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
       qos.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
-      probe.reader = subscriber_->create_datareader(topic, qos, &probe);
+      probe.reader = (default_partition ? subscriber_ : run_subscriber_)
+                         ->create_datareader(topic, qos, &probe);
     }
     return probe;
   }
@@ -274,6 +296,8 @@ class TestParticipant final : public fdds::DomainParticipantListener {
   fdds::DomainParticipant* participant_ = nullptr;
   fdds::Publisher* publisher_ = nullptr;
   fdds::Subscriber* subscriber_ = nullptr;
+  fdds::Publisher* run_publisher_ = nullptr;
+  fdds::Subscriber* run_subscriber_ = nullptr;
   bool registered_ = false;
 };
 
@@ -468,6 +492,10 @@ TEST_F(SecureDdsTest, LocalPermissionChecksRefuseWhatTheTableDoesNotGrant) {
   EXPECT_EQ(left_leg.CreateReader(topics::TopicName(topics::TopicId::kAnnounce)).reader, nullptr)
       << "left_leg does not read the announces";
   EXPECT_NE(left_leg.CreateWriter(kLeftLegState).writer, nullptr);
+  // (Fast DDS 2.9 does not check a local endpoint's partitions against the permissions; the
+  // secured runs, in their run's partition, show that the generated partitions allow them.)
+  EXPECT_NE(left_leg.CreateReader(topics::TopicName(topics::TopicId::kAnnounceAck)).reader,
+            nullptr);
   EXPECT_EQ(left_leg.CreateWriter("elsewhere/state").writer, nullptr)
       << "a topic outside the governance cannot be used";
 

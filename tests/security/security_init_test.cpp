@@ -19,6 +19,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
+#include <map>
 #include <set>
 #include <sstream>
 #include <string>
@@ -248,10 +249,34 @@ std::string GrantOf(const std::string& permissions, const std::string& identity)
   return permissions.substr(begin, permissions.find("</grant>", begin) - begin);
 }
 
+/// The topics of every <publish> (or <subscribe>) criteria of `grant`, sorted.
 std::vector<std::string> TopicsOf(const std::string& grant, const std::string& action) {
-  const std::vector<std::string> sections = Elements(grant, action);
-  EXPECT_LE(sections.size(), 1u) << action;
-  return sections.empty() ? std::vector<std::string>{} : Elements(sections[0], "topic");
+  std::vector<std::string> topics;
+  for (const std::string& section : Elements(grant, action)) {
+    for (std::string& topic : Elements(section, "topic")) topics.push_back(std::move(topic));
+  }
+  std::sort(topics.begin(), topics.end());
+  return topics;
+}
+
+std::vector<std::string> Sorted(std::vector<std::string> names) {
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+/// For each criteria of `action` in `grant`: its partitions, joined by ',' ("" if it names
+/// none, the default partition), keyed by each of its topics.
+std::map<std::string, std::string> PartitionsOf(const std::string& grant,
+                                                const std::string& action) {
+  std::map<std::string, std::string> partitions;
+  for (const std::string& section : Elements(grant, action)) {
+    std::string joined;
+    for (const std::string& partition : Elements(section, "partition")) {
+      joined += (joined.empty() ? "" : ",") + partition;
+    }
+    for (const std::string& topic : Elements(section, "topic")) partitions[topic] = joined;
+  }
+  return partitions;
 }
 
 /// Seconds since the epoch of an xs:dateTime written as UTC.
@@ -279,8 +304,8 @@ TEST_F(SecurityInitTest, PermissionsGrantEachIdentityExactlyItsTopics) {
         std::vector<std::string>{pki::Rfc2253String(X509_get_subject_name(certificate.get()))});
     EXPECT_EQ(Elements(grant, "default"), std::vector<std::string>{"DENY"});
     EXPECT_EQ(Elements(grant, "deny_rule").size(), 0u);
-    EXPECT_EQ(TopicsOf(grant, "publish"), PublishTopics(identity));
-    EXPECT_EQ(TopicsOf(grant, "subscribe"), SubscribeTopics(identity));
+    EXPECT_EQ(TopicsOf(grant, "publish"), Sorted(PublishTopics(identity)));
+    EXPECT_EQ(TopicsOf(grant, "subscribe"), Sorted(SubscribeTopics(identity)));
     EXPECT_EQ(Elements(grant, "relay").size(), 0u);
     const std::vector<std::string> not_before = Elements(grant, "not_before");
     const std::vector<std::string> not_after = Elements(grant, "not_after");
@@ -299,9 +324,21 @@ TEST_F(SecurityInitTest, PermissionsGrantEachIdentityExactlyItsTopics) {
       if ((topic.readers & (IdentitySet{1} << i)) != 0) reads.emplace_back(topic.name);
     }
     const std::string identity(kIdentities[i]);
-    EXPECT_EQ(TopicsOf(GrantOf(permissions, identity), "publish"), writes) << identity;
-    EXPECT_EQ(TopicsOf(GrantOf(permissions, identity), "subscribe"), reads) << identity;
+    EXPECT_EQ(TopicsOf(GrantOf(permissions, identity), "publish"), Sorted(writes)) << identity;
+    EXPECT_EQ(TopicsOf(GrantOf(permissions, identity), "subscribe"), Sorted(reads)) << identity;
+    // A run-scoped topic is allowed in the runs' partitions only, a handshake topic in the
+    // default partition only (the nodes open them so: dds/bus.cpp).
+    for (const std::string action : {"publish", "subscribe"}) {
+      for (const auto& [topic, partitions] : PartitionsOf(GrantOf(permissions, identity), action)) {
+        const topics::Topic* row = topics::FindTopic(topic);
+        ASSERT_NE(row, nullptr) << topic;
+        EXPECT_EQ(partitions, row->run_scoped ? "kneecosim/run/*,kneecosim/joining" : "")
+            << identity << " " << action << " " << topic;
+      }
+    }
   }
+  EXPECT_EQ(PartitionsOf(GrantOf(permissions, "observer"), "subscribe"),
+            (std::map<std::string, std::string>{{std::string(kGovernedTopics), "*"}}));
   EXPECT_EQ(TopicsOf(GrantOf(permissions, "observer"), "publish"), std::vector<std::string>{});
   EXPECT_EQ(TopicsOf(GrantOf(permissions, "observer"), "subscribe"),
             std::vector<std::string>{std::string(kGovernedTopics)});

@@ -6,6 +6,9 @@ medians and as ratios measured in the same run:
 
 - `--mode monolithic` (the baseline of every ratio) and `--mode reference`;
 - waveform iteration and per-step Jacobi, in process and over DDS (udp, and shm with --shm);
+- the round breakdown: one more waveform run over DDS with KNEECOSIM_ROUND_TRACE
+  (dds/round_trace.h), each participant's medians of a round, its computing, its Write call,
+  its waiting, and the delivery and wake-up latency of the waveforms it received;
 - the wire's limit: kneecosim-bench-lockstep (bench/dds_limit/lockstep.cpp), four plain Fast DDS
   processes exchanging one small sample per step in lockstep and computing nothing: no per-step
   scheme can be faster on this machine. Jacobi over DDS is shown as a ratio to it.
@@ -58,6 +61,37 @@ def kneecosim_run(build, scenario, arguments):
             sys.exit(f"round: {' '.join(command)} failed ({result.returncode}):\n{result.stderr}")
         with open(os.path.join(out, "run.json")) as record:
             return json.load(record)
+
+
+def breakdown(build, scenario, t_end):
+    """One waveform DDS run with KNEECOSIM_ROUND_TRACE: per role, the medians (us) of a round
+    (one publish to the next), its computing, its Write call, the rest (waiting for the others'
+    waveforms), and per received waveform the delivery and wake-up latencies."""
+    with tempfile.TemporaryDirectory(prefix="kneecosim-trace-") as trace:
+        os.environ["KNEECOSIM_ROUND_TRACE"] = trace
+        try:
+            summary = kneecosim_run(build, scenario,
+                                    t_end + ["--dds-transport", "udp", "--domain", next_domain()])
+        finally:
+            del os.environ["KNEECOSIM_ROUND_TRACE"]
+        roles = {}
+        for name in sorted(os.listdir(trace)):
+            with open(os.path.join(trace, name)) as record:
+                data = json.load(record)
+            roles[data["role"]] = data
+    rounds = summary["scheme"]["iterations_per_window_mean"] * summary["scheme"]["windows"]
+    wall_per_round = 1e6 * summary["loop_wall_time_s"] / rounds
+    rows = []
+    for role in ("left_leg", "right_leg", "crank"):
+        data = roles.get(role)
+        if data is None:
+            sys.exit(f"round: no round trace of {role}")
+        med = {key: statistics.median(data[key]) if data[key] else float("nan")
+               for key in ("cycle_us", "compute_us", "publish_us", "delivery_us", "wake_us")}
+        rows.append((role, med["cycle_us"], med["compute_us"], med["publish_us"],
+                     med["cycle_us"] - med["compute_us"] - med["publish_us"], med["delivery_us"],
+                     med["wake_us"], len(data["cycle_us"])))
+    return wall_per_round, rows
 
 
 def limit_run(build, steps, transport):
@@ -148,6 +182,16 @@ def main():
         lines.append(f"| {label} | {rate:,.0f} | {rate / mono:.3f} | "
                      f"{rate / median['limit udp']:.2f} | "
                      f"{iterations.get(label, '-') if label in iterations else '-'} |")
+    wall_per_round, trace_rows = breakdown(args.build, args.scenario, t_end)
+    lines += ["", f"Round breakdown (waveform over DDS udp, one traced run, "
+              f"KNEECOSIM_ROUND_TRACE): {wall_per_round:.0f} us of wall time per round "
+              "(loop wall time / rounds); medians in us:", "",
+              "| role | round (publish to publish) | computing | Write call | waiting for the "
+              "others | delivery (written to taken) | wake-up (notify to running) | rounds |",
+              "|---|---|---|---|---|---|---|---|"]
+    for role, cycle, compute, publish, rest, delivery, wake, count in trace_rows:
+        lines.append(f"| {role} | {cycle:.0f} | {compute:.0f} | {publish:.0f} | {rest:.0f} | "
+                     f"{delivery:.0f} | {wake:.0f} | {count} |")
     print("\n".join(lines))
     if args.markdown:
         with open(args.markdown, "w") as out:

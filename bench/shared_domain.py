@@ -34,7 +34,7 @@ domain_index = 0
 def next_domain():
     global domain_index
     domain_index += 1
-    return str(110 + domain_index % 40)
+    return str(10 + domain_index % 40)
 
 
 def cpu_counters():

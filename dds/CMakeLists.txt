@@ -23,7 +23,7 @@ target_include_directories(kneecosim_topics INTERFACE ${PROJECT_SOURCE_DIR})
 
 add_library(kneecosim_dds
   dds_options.cpp bus.cpp participant_node.cpp orchestrator_node.cpp observer.cpp shm_cleanup.cpp
-  discovery_server.cpp)
+  discovery_server.cpp round_trace.cpp)
 target_link_libraries(kneecosim_dds
   PUBLIC kneecosim_runtime kneecosim_topics
   PRIVATE kneecosim_idl kneecosim_config kneecosim_security fastrtps fastcdr fmt::fmt)

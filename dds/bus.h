@@ -26,6 +26,7 @@
 #include <string>
 
 #include "dds/dds_options.h"
+#include "dds/round_trace.h"
 #include "dds/topics.h"
 #include "idl/kneecosimPubSubTypes.h"
 #include "model/errors.h"
@@ -337,11 +338,16 @@ class Reader final : public fdds::DataReaderListener {
   bool WriterLeft(const ParticipantId& participant) const { return peers_.Left(participant); }
   const std::string& topic() const { return topic_; }
 
+  /// Records each sample's delivery latency in `trace` (KNEECOSIM_ROUND_TRACE).
+  void TraceDelivery(RoundTrace* trace) { trace_ = trace; }
+
   void on_data_available(fdds::DataReader* reader) override {
     Message message;
     fdds::SampleInfo info;
     while (reader->take_next_sample(&message, &info) == ReturnCode_t::RETCODE_OK) {
-      if (info.valid_data) on_sample_(message, WriterIdOf(info));
+      if (!info.valid_data) continue;
+      if (trace_ != nullptr) trace_->Delivered(info.source_timestamp.to_ns());
+      on_sample_(message, WriterIdOf(info));
     }
   }
   void on_subscription_matched(fdds::DataReader*,
@@ -362,6 +368,7 @@ class Reader final : public fdds::DataReaderListener {
   std::function<void(const Message&, const WriterId&)> on_sample_;
   std::function<void()> on_change_;
   fdds::Subscriber* subscriber_;
+  RoundTrace* trace_ = nullptr;
   std::atomic<int> matched_{0};
   MatchedPeers peers_;
   fdds::DataReader* reader_ = nullptr;

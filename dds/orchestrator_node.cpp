@@ -25,6 +25,9 @@ using Clock = std::chrono::steady_clock;
 namespace {
 
 constexpr std::chrono::milliseconds kDoneTimeout{5000};
+/// How long a refusal that ends the run waits for the refused process's reader, and then for
+/// its acknowledgement.
+constexpr std::chrono::milliseconds kRefusalDeliveryTimeout{2000};
 /// Two of the participants' announce resend periods (200 ms): every participant already on the
 /// domain announces within it (docs/faults.md, duplicate role).
 constexpr std::chrono::milliseconds kRosterSettle{400};
@@ -252,7 +255,17 @@ struct DdsOrchestrator::Impl final : OrchestratorEndpoint {
     }
   }
 
-  void Acknowledge(const Announcement& a, bool accepted, const std::string& reason) {
+  /// `last_word`: the run ends after this answer (a refusal while joining), so the refused
+  /// process must hear why rather than wait out its join timeout: the answer waits (bounded)
+  /// until its reader has matched our writer (an announce can arrive before that, and a sample
+  /// written to no reader is lost; seen in CI under load), and for its acknowledgement after.
+  void Acknowledge(const Announcement& a, bool accepted, const std::string& reason,
+                   bool last_word = false) {
+    if (last_word) {
+      std::unique_lock lock(mutex);
+      changed.wait_for(lock, kRefusalDeliveryTimeout,
+                       [&] { return ack_writer.MatchedWith(a.writer); });
+    }
     AnnounceAckMsg ack;
     SetRunId(ack.run_id(), options.run_id);
     ack.step(-1);
@@ -263,6 +276,7 @@ struct DdsOrchestrator::Impl final : OrchestratorEndpoint {
     ack.epoch(join_epoch);
     ack.reason(reason.substr(0, 1000));
     ack_writer.Write(ack);
+    if (last_word) ack_writer.WaitForAcknowledgments(kRefusalDeliveryTimeout);
   }
 
   /// Announces are answered by the roster (runtime/roster.h; lock NOT held). While joining, a
@@ -301,7 +315,7 @@ struct DdsOrchestrator::Impl final : OrchestratorEndpoint {
           break;  // it announces again
         case RosterAnswer::Kind::kRefused:
           if (joining) {
-            Acknowledge(a, false, answer.reason);
+            Acknowledge(a, false, answer.reason, /*last_word=*/true);
             if (!failure) failure = answer.failure;
           } else {
             RefuseLate(a, answer.reason);

@@ -140,6 +140,10 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
             Notifier());
       }
     }
+    if (trace.on()) {
+      if (crank_reader) crank_reader->TraceDelivery(&trace);
+      for (auto& [input, reader] : leg_readers) reader->TraceDelivery(&trace);
+    }
   }
 
   /// The other roles that read this role's waveforms.
@@ -270,6 +274,7 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
       return;
     }
     inbox.push_back(std::move(sample));
+    trace.Notified();
     changed.notify_all();
   }
 
@@ -484,6 +489,7 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
   // ---- ParticipantEndpoint
 
   void Publish(const Waveform& waveform) override {
+    trace.PublishBegins();
     if (waveform.role == Role::kCrank) {
       ToWire(waveform, run_id, epoch, crank_message);
       crank_writer->Write(crank_message);
@@ -491,6 +497,7 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
       ToWire(waveform, run_id, epoch, leg_message);
       leg_writer->Write(leg_message);
     }
+    trace.PublishEnds();
     if (!waveform.points.empty()) last_published_step = StepOf(waveform.points.back());
   }
 
@@ -506,6 +513,7 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
     auto deadline = Clock::now() + Seconds(options.step_timeout_s);
     std::uint64_t seen_grant_samples = grant_samples;
     std::vector<Unverified> arrived;
+    bool waited = false;  // for the round trace's wake-up latency
     std::unique_lock lock(mutex);
     while (true) {
       ThrowIfOver();
@@ -537,8 +545,10 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
         // Later epochs wait for their rollback; earlier ones are void.
         std::erase_if(inbox, [&](const Unverified& sample) { return sample.epoch <= epoch; });
         seen_grant = GrantLocked();
+        if (waited) trace.Woke();
         lock.unlock();
         for (const Unverified& sample : arrived) store.Insert(sample.waveform);
+        trace.AwaitReturned();
         return {seen_grant, std::nullopt};
       }
       if (grant_samples != seen_grant_samples) {
@@ -556,6 +566,7 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
                (pending_rollback && pending_rollback->epoch > epoch) || stop_reason ||
                abort_reason || OrchestratorLost();
       });
+      waited = true;
       if (woken) continue;
       throw ProtocolError(fmt::format("{}: waited {} s in run {} for {}", RoleName(role),
                                       options.step_timeout_s, run_id, waiting(seen_grant)));
@@ -596,6 +607,9 @@ struct DdsParticipantNode::Impl : ParticipantEndpoint {
   // Shared with the listener threads, guarded by `mutex`.
   std::mutex mutex;
   std::condition_variable changed;
+  /// KNEECOSIM_ROUND_TRACE (dds/round_trace.h): before the readers, which use it; Notified and
+  /// Woke under `mutex`.
+  RoundTrace trace;
   std::optional<Acknowledgement> acknowledgement;
   std::map<std::string, ReceivedConfig> configs;
   std::string run_id;
@@ -689,6 +703,7 @@ ParticipantRunSummary DdsParticipantNode::Run(const ParticipantFactory& factory)
     if (impl.leg_writer) impl.leg_writer->WaitForAcknowledgments(kFinalAckTimeout);
     if (impl.crank_writer) impl.crank_writer->WaitForAcknowledgments(kFinalAckTimeout);
     impl.done_writer.WaitForAcknowledgments(kFinalAckTimeout);
+    impl.trace.Write(RoleName(impl.role));
     std::lock_guard lock(impl.mutex);
     return {impl.run_id, config.step_count, impl.foreign_samples, impl.unknown_writer_samples};
   } catch (const std::exception& error) {

@@ -44,6 +44,8 @@ kneecosim_multiprocess_test(pedaling_planar_default 117 60 compare pedaling defa
 kneecosim_multiprocess_test(non_convergence 118 60 non_convergence)
 # Peak resident memory of every process of a DDS run under 30 MiB (issue 19 item 9).
 kneecosim_multiprocess_test(memory 120 60 memory)
+# KNEECOSIM_ROUND_TRACE (dds/round_trace.h, bench/round.py's round breakdown).
+kneecosim_multiprocess_test(round_trace 160 60 round_trace)
 # `kneecosim run --quiet` over DDS: only the paths (domain 189).
 kneecosim_multiprocess_test(quiet 189 60 quiet)
 # A sweep over DDS with --jobs 2 equals a serial in-process sweep, point by point (domain 230).

@@ -15,6 +15,9 @@
 #   join_timeout                               no participant: exit 1 naming the missing roles
 #   bad_input                                  a bad --set: exit 2, nothing spawned or written
 #   non_convergence                            a window that cannot converge: exit 1 naming it
+#   round_trace                                KNEECOSIM_ROUND_TRACE=DIR: each participant
+#                                              writes its round breakdown there (one entry per
+#                                              round, each a time > 0), the bytes unchanged
 # Every child is killed by the EXIT trap; every wait is bounded.
 set -uo pipefail
 # shellcheck source=../lib/test_lib.sh
@@ -221,6 +224,35 @@ case $case_name in
       done
     done
     wait_for "$run_pid" 30 || fail "the run failed: $(tail -3 "$work/kneecosim.log")"
+    ;;
+
+  round_trace)
+    reference pedaling --set cosim.t_end=1
+    mkdir "$work/trace"
+    KNEECOSIM_ROUND_TRACE=$work/trace "$bin/kneecosim" run "$scenarios/pedaling.toml" \
+      --transport dds --domain "$domain" --no-plots --set cosim.t_end=1 --out "$work/dds" \
+      >"$work/dds.log" 2>&1 || fail "the traced run failed: $(tail -3 "$work/dds.log")"
+    cmp "$work/inproc/trajectory.csv" "$work/dds/trajectory.csv" ||
+      fail "the traced run's trajectory differs from inproc"
+    python3 - "$work/trace" "$work/dds/run.json" <<'EOF' || fail "the round trace is wrong"
+import glob, json, os, sys
+record = json.load(open(sys.argv[2]))
+rounds = round(record["scheme"]["iterations_per_window_mean"] * record["scheme"]["windows"])
+files = sorted(glob.glob(os.path.join(sys.argv[1], "*.json")))
+roles = sorted(json.load(open(f))["role"] for f in files)
+assert roles == ["crank", "left_leg", "right_leg"], roles
+for f in files:
+    d = json.load(open(f))
+    # One publish per round and the initial state; a cycle and a computing time per round after
+    # the first publish; a delivery per waveform heard.
+    assert len(d["publish_us"]) == rounds + 1, (d["role"], len(d["publish_us"]), rounds)
+    assert len(d["cycle_us"]) == rounds, (d["role"], len(d["cycle_us"]))
+    assert 0 < len(d["compute_us"]) <= rounds, (d["role"], len(d["compute_us"]))
+    assert len(d["delivery_us"]) >= rounds, (d["role"], len(d["delivery_us"]))
+    for key in ("publish_us", "cycle_us", "compute_us", "delivery_us", "wake_us"):
+        assert all(v > 0 for v in d[key]), (d["role"], key, min(d[key], default=None))
+print("ok: the round trace of", ", ".join(roles), "with", rounds, "rounds each")
+EOF
     ;;
 
   *)

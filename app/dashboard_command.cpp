@@ -12,6 +12,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <map>
 #include <memory>
@@ -44,6 +45,9 @@ constexpr std::chrono::milliseconds kKeepAlive{1000};
 constexpr std::chrono::milliseconds kUpdatePeriod{100};
 /// Most rows one `points` event carries (a page that connects late gets the history in parts).
 constexpr std::size_t kMaxPointsPerEvent = 20000;
+/// The first line of every event stream: a page whose stream broke reconnects after this many
+/// milliseconds (the browsers' default is 3 s, long enough to look like a dead dashboard).
+constexpr const char* kStreamRetry = "retry: 1000\n\n";
 
 /// Everything `kneecosim dashboard` is told.
 struct DashboardOptions {
@@ -138,6 +142,21 @@ std::string Event(const char* name, const Json& data) {
   return fmt::format("event: {}\ndata: {}\n\n", name, data.dump());
 }
 
+/// Makes `res` send `body` as it is, with a Content-Length: cpp-httplib compresses a response
+/// body whenever the browser accepts it, with brotli at its slowest setting (uPlot took 0.7 s on
+/// the loaded 2-core VM instead of 2 ms, on every page load, before the page could connect), but
+/// never a content provider of known length.
+void SendUncompressed(httplib::Response& res, std::string body, const std::string& content_type) {
+  const auto bytes = std::make_shared<const std::string>(std::move(body));
+  res.body.clear();
+  res.headers.erase("Content-Type");
+  res.set_content_provider(
+      bytes->size(), content_type,
+      [bytes](std::size_t offset, std::size_t length, httplib::DataSink& sink) {
+        return sink.write(bytes->data() + offset, length);
+      });
+}
+
 /// The web server: the page's files, a JSON snapshot and the event stream.
 class DashboardServer {
  public:
@@ -153,6 +172,9 @@ class DashboardServer {
     if (!server_.set_mount_point("/", web_dir.string())) {
       throw ConfigError(fmt::format("--web-dir {}: not a folder", web_dir.string()));
     }
+    server_.set_file_request_handler([](const httplib::Request&, httplib::Response& res) {
+      SendUncompressed(res, std::move(res.body), res.get_header_value("Content-Type"));
+    });
     // The dashboard only reads: any other method gets 405 at once, before cpp-httplib would
     // wait for a request body (a POST without Content-Length got no answer at all), and the
     // connection is closed so that an unread body is never taken for the next request.
@@ -175,7 +197,7 @@ class DashboardServer {
       for (const RunSnapshot& run : observer_->Runs())
         runs.push_back(RunJson(run, *observer_, true));
       res.set_header("Cache-Control", "no-store");
-      res.set_content(runs.dump(), "application/json");
+      SendUncompressed(res, runs.dump(), "application/json");
     });
     server_.Get("/events", [this](const httplib::Request&, httplib::Response& res) {
       res.set_header("Cache-Control", "no-store");
@@ -229,6 +251,7 @@ class DashboardServer {
   /// What one page's stream has sent: the observer version, and per run the last step whose
   /// rows it has gone through.
   struct Cursor {
+    bool started = false;  ///< kStreamRetry sent
     std::uint64_t version = 0;
     std::map<std::string, std::int64_t> sent_step;
   };
@@ -240,9 +263,15 @@ class DashboardServer {
 
   /// One turn of a page's event stream: waits for news (at most kKeepAlive), sends the runs
   /// and every run's new rows (each plot_every-th step), then holds off for the rest of
-  /// kUpdatePeriod. False ends the stream (the page left, or the server stops).
+  /// kUpdatePeriod. A new stream's first turn sends kStreamRetry and every run at once: the
+  /// observer's version is never 0, so the page's first state never waits for news. False
+  /// ends the stream (the page left, or the server stops).
   bool Stream(Cursor& cursor, httplib::DataSink& sink) {
     if (Stopping() || !sink.is_writable()) return false;
+    if (!cursor.started) {
+      cursor.started = true;
+      if (!sink.write(kStreamRetry, std::strlen(kStreamRetry))) return false;
+    }
     const auto turn_start = std::chrono::steady_clock::now();
     const std::uint64_t version = observer_->WaitForChange(cursor.version, kKeepAlive);
     if (Stopping()) return false;

@@ -1,6 +1,9 @@
 // kneecosim dashboard page: follows the server's event stream (GET /events, Server-Sent
 // Events) and draws what it carries. Read-only: the page never sends anything but GETs.
 //
+// Every stream (the first, and each after a reconnect) begins with every run's snapshot and
+// history; until the first one arrives the page says it is waiting, never "No run seen yet".
+//
 // Events:
 //   runs    [run, ...]: every run's snapshot (status, participants, step, rates, geometry, and
 //           `last`, the newest complete row)
@@ -11,6 +14,7 @@
 const runs = new Map();  // run_id -> {snapshot, rows: {t, left_q, ...} column arrays}
 let selected = null;     // run id shown
 let dirty = false;       // plots need new data
+let updated = false;     // a `runs` event has come: the page knows which runs there are
 const columns = ["step", "t", "left_q", "left_qdot", "right_q", "right_qdot", "crank_theta",
                  "crank_omega"];
 
@@ -47,7 +51,8 @@ function renderRuns() {
   const body = document.querySelector("#runs tbody");
   body.replaceChildren();
   const all = [...runs.values()].filter((r) => r.snapshot);
-  document.getElementById("no-runs").hidden = all.length > 0;
+  document.getElementById("waiting").hidden = updated;
+  document.getElementById("no-runs").hidden = !updated || all.length > 0;
   if (document.getElementById("follow").checked && all.length > 0) {
     // The newest run still going on (the server lists runs in the order it first saw them),
     // else the newest: a dashboard started late sees every run at once.
@@ -291,22 +296,35 @@ function updatePlots() {
 
 // ---- the event stream
 
+// The browser reconnects a broken stream by itself (after the `retry` the server sends, 1 s),
+// but gives up for good when an answer is not an event stream (a dashboard restarting, a proxy):
+// then a new one is opened, each second until one opens.
+const kReconnectMs = 1000;
+
 function connect() {
   const connection = document.getElementById("connection");
   const source = new EventSource("events");
+  let fresh = true;  // the next `runs` event is this stream's first
   source.addEventListener("open", () => {
-    // A (re)connected stream starts with each run's whole history again.
-    for (const entry of runs.values()) entry.rows = emptyRows();
-    dirty = true;
+    fresh = true;
     connection.textContent = "live";
     connection.dataset.state = "open";
   });
   source.addEventListener("error", () => {
     connection.textContent = "disconnected, retrying…";
     connection.dataset.state = "error";
+    if (source.readyState === EventSource.CLOSED) setTimeout(connect, kReconnectMs);
   });
   source.addEventListener("runs", (event) => {
+    if (fresh) {
+      // A (re)connected stream starts with each run's whole history again: the rows go only
+      // now, with the new ones on their way, so that the plots never show an empty run.
+      for (const entry of runs.values()) entry.rows = emptyRows();
+      dirty = true;
+      fresh = false;
+    }
     for (const snapshot of JSON.parse(event.data)) runEntry(snapshot.run_id).snapshot = snapshot;
+    updated = true;
     renderRuns();
   });
   source.addEventListener("points", (event) => {

@@ -12,6 +12,13 @@
 #              run's trajectory.csv rows of those steps; a POST is refused; a screenshot is saved
 #              (to $KNEECOSIM_DASHBOARD_SCREENSHOT if set, else into the test's folder).
 #              Skipped (exit 77) without /usr/bin/chromium, node or web/node_modules.
+#   browser_late     the run steps, then the dashboard starts, then the page opens: it lists the
+#              run stepping with its participants within 10 s, never says "No run seen yet", and
+#              ends as browser does (host and pid not checked: the handshakes were missed)
+#   browser_several  two paced runs (pedaling, then paper while pedaling steps), the page open
+#              before both: it lists both, follows the newest, and every run's rows are checked
+#   browser_slow     as browser, the page on a 6x throttled CPU and a 64 KB/s, 200 ms network
+#              (issue 19 item 6: a late dashboard, several runs and a slow browser)
 #   bad_input  a bad --port, a port in use, a bad --bind, an address not of this host, a bad
 #              --plot-every: exit 2, one line naming the option; the running dashboard answers
 #              GET, refuses POST, and exits 0 on SIGTERM
@@ -74,83 +81,164 @@ expect_bad_input() {
   echo "ok: dashboard $* -> exit 2: $(cat "$work/bad.err")"
 }
 
-case $case_name in
-  browser)
-    chromium=/usr/bin/chromium
-    if [[ ! -x $chromium ]]; then
-      echo "SKIPPED: $chromium is missing (apt-get install chromium; scripts/install-deps.sh does)"
-      exit 77
-    fi
-    if ! command -v node >/dev/null || [[ ! -d $web_source/node_modules/puppeteer-core ]]; then
-      echo "SKIPPED: node or $web_source/node_modules/puppeteer-core is missing (npm ci in web/)"
-      exit 77
-    fi
-    if [[ ! -f $web_build/uPlot.iife.min.js ]]; then
-      echo "SKIPPED: $web_build/uPlot.iife.min.js is missing (npm ci in web/, then configure again)"
-      exit 77
-    fi
-    start_work
-    screenshot=${KNEECOSIM_DASHBOARD_SCREENSHOT:-$work/dashboard.png}
+# Skips the test (exit 77) without Chromium, node, puppeteer-core or uPlot.
+require_browser() {
+  if [[ ! -x /usr/bin/chromium ]]; then
+    echo "SKIPPED: /usr/bin/chromium is missing (apt-get install chromium; scripts/install-deps.sh does)"
+    exit 77
+  fi
+  if ! command -v node >/dev/null || [[ ! -d $web_source/node_modules/puppeteer-core ]]; then
+    echo "SKIPPED: node or $web_source/node_modules/puppeteer-core is missing (npm ci in web/)"
+    exit 77
+  fi
+  if [[ ! -f $web_build/uPlot.iife.min.js ]]; then
+    echo "SKIPPED: $web_build/uPlot.iife.min.js is missing (npm ci in web/, then configure again)"
+    exit 77
+  fi
+}
+
+# start_run NAME PACE [SCENARIO]: `kneecosim run` of SCENARIO (default pedaling, from
+# SCENARIO_DIR) over DDS in the background as run NAME (folder $work/NAME, run id
+# $run_id-NAME), paced at PACE x real time (unpaced, waveform iteration runs it in a fraction of
+# a second); adds its pid to `pids` and `run_pids`.
+start_run() {
+  local name=$1 pace=$2 scenario=${3:-pedaling}
+  "$bin/kneecosim" run "$scenarios/$scenario.toml" --transport dds --domain "$domain" \
+    --run-id "$run_id-$name" --no-plots --out "$work/$name" --pace "$pace" >"$work/$name.log" 2>&1 &
+  pids+=($!)
+  run_pids+=($!)
+}
+
+# browser_case browser|late|several|slow: the page in headless Chromium (browser_test.mjs says
+# what each case checks) against live runs, then every row the page received that it sampled
+# against its run's trajectory.csv.
+browser_case() {
+  local kind=$1
+  [[ $kind == browser ]] || fail_label="browser_$kind"
+  require_browser
+  start_work
+  run_pids=()
+  local screenshot=$work/dashboard.png
+  [[ $kind == browser ]] && screenshot=${KNEECOSIM_DASHBOARD_SCREENSHOT:-$screenshot}
+  local names=(run) page_url ids load_s=60 browser_s=120
+  [[ $kind == slow ]] && load_s=120 browser_s=300
+  [[ $kind == several ]] && names=(a b)
+  ids=$(printf "%s," "${names[@]/#/$run_id-}")
+  ids=${ids%,}
+  if [[ $kind == late ]]; then
+    # The browser starts first (it takes seconds on a loaded machine) and opens the page once
+    # the dashboard, started while the run steps, lists it stepping.
+    page_url="@$work/url"
+  else
     start_dashboard
     echo "dashboard at $url"
-    node "$here/browser_test.mjs" "$web_source" "$url" "$run_id" "$work/page.json" \
-      "$screenshot" >"$work/browser.log" 2>&1 &
-    browser_pid=$!
-    pids+=("$browser_pid")
-    wait_for_text "$work/browser.log" "page loaded" 60
-    # Paced at 2x real time (5 s): unpaced, waveform iteration runs it in a fraction of a second.
-    "$bin/kneecosim" run "$scenarios/pedaling.toml" --transport dds --domain "$domain" \
-      --run-id "$run_id" --no-plots --out "$work/run" --pace 2 >"$work/run.log" 2>&1 &
-    run_pid=$!
-    pids+=("$run_pid")
-    wait_for "$run_pid" 120 || fail "the run failed or timed out"
-    wait_for "$browser_pid" 120 || fail "the browser test failed or timed out"
-    cat "$work/browser.log"
-    python3 - "$work/page.json" "$work/run/trajectory.csv" "$work/run/run.json" <<'EOF' ||
+    page_url=$url
+  fi
+  node "$here/browser_test.mjs" "$web_source" "$page_url" "$ids" "$work/page.json" \
+    "$screenshot" "$kind" >"$work/browser.log" 2>&1 &
+  local browser_pid=$!
+  pids+=("$browser_pid")
+  case $kind in
+    late)
+      start_run run 1 # 10 s
+      wait_for_rows "$work/run/trajectory.csv.partial" 1000 60
+      start_dashboard
+      echo "dashboard at $url, started while the run steps"
+      local deadline=$((SECONDS + 20)) listed
+      until listed=$(curl -s --max-time 5 "${url}api/runs" | python3 -c '
+import json, sys
+print(" ".join(r["run_id"] for r in json.load(sys.stdin)
+               if r["status"] == "stepping" and len(r["participants"]) == 3))
+') && [[ $listed == "$run_id-run" ]]; do
+        ((SECONDS >= deadline)) && fail "the late dashboard lists '$listed' stepping, expected $run_id-run"
+        sleep 0.2
+      done
+      echo "$url" >"$work/url"
+      ;;
+    several)
+      wait_for_text "$work/browser.log" "page loaded" 60
+      # 5 s each, b started once a steps; two scenarios, so that a row of one run shown as the
+      # other's fails the comparison.
+      start_run a 2
+      wait_for_rows "$work/a/trajectory.csv.partial" 1000 60
+      start_run b 2 paper
+      ;;
+    *)
+      wait_for_text "$work/browser.log" "page loaded" "$load_s"
+      start_run run 2 # 5 s
+      ;;
+  esac
+  local i
+  for i in "${!names[@]}"; do
+    wait_for "${run_pids[i]}" 120 || fail "run ${names[i]} failed or timed out"
+  done
+  wait_for "$browser_pid" "$browser_s" || fail "the browser test failed or timed out"
+  cat "$work/browser.log"
+  local folders=()
+  for i in "${!names[@]}"; do folders+=("$work/${names[i]}"); done
+  python3 - "$work/page.json" "$kind" "${folders[@]}" <<'EOF' ||
 import csv, json, sys
 page = json.load(open(sys.argv[1]))
-rows = list(csv.DictReader(open(sys.argv[2])))
-run = json.load(open(sys.argv[3]))
+kind = sys.argv[2]
 failures = []
-# The participants the page listed while the run was stepping, against run.json.
-listed = {p["role"]: p for p in page["participants"]}
-recorded = run["participants"]
-recorded = {p["role"]: p for p in recorded} if isinstance(recorded, list) else recorded
-for role in ("left_leg", "right_leg", "crank"):
-    if role not in listed:
-        failures.append(f"{role} not listed by the page")
+shown = {run["run_id"]: run for run in page["runs"]}
+for folder in sys.argv[3:]:
+    rows = list(csv.DictReader(open(folder + "/trajectory.csv")))
+    run = json.load(open(folder + "/run.json"))
+    name = run["run_id"]
+    if name not in shown:
+        failures.append(f"{name} not on the page")
         continue
-    for key in ("host", "pid"):
-        if str(listed[role][key]) != str(recorded[role][key]):
-            failures.append(f"{role} {key}: page {listed[role][key]}, run.json {recorded[role][key]}")
-# Every row the page received that we sampled equals trajectory.csv's row of its step, exactly.
-columns = ("left_q", "left_qdot", "right_q", "right_qdot", "crank_theta", "crank_omega")
-samples = [page["last"]] + page["samples"]
-for sample in samples:
-    step = int(sample["step"])
-    row = rows[step]
-    if abs(float(row["t"]) - float(sample["t"])) > 1e-12:
-        failures.append(f"step {step}: t page {sample['t']} csv {row['t']}")
-    for column in columns:
-        if float(sample[column]) != float(row[column]):
-            failures.append(f"step {step} {column}: page {sample[column]} csv {row[column]}")
-# The state topics are read BEST_EFFORT: a lost last window (100 steps) is tolerated.
-if not len(rows) - 1 - 100 <= int(page["last"]["step"]) <= len(rows) - 1:
-    failures.append(f"last row on the page is step {page['last']['step']}, the run has {len(rows) - 1}")
-# Iterations per window as the page counted them from the waveform samples it saw, against the
-# orchestrator's count (a lost BEST_EFFORT sample can lower the page's by a little).
-mean = run["scheme"]["iterations_per_window_mean"]
-if abs(float(page["iterations"]) - mean) > 0.5:
-    failures.append(f"iterations per window: page {page['iterations']}, run.json {mean}")
+    # The followed run's participants while it stepped, against run.json (a late dashboard
+    # missed the handshakes: it shows them, with host and pid unknown).
+    if name == page["selected"] and kind != "late":
+        listed = {p["role"]: p for p in page["participants"]}
+        recorded = run["participants"]
+        recorded = {p["role"]: p for p in recorded} if isinstance(recorded, list) else recorded
+        for role in ("left_leg", "right_leg", "crank"):
+            if role not in listed:
+                failures.append(f"{name}: {role} not listed by the page")
+                continue
+            for key in ("host", "pid"):
+                if str(listed[role][key]) != str(recorded[role][key]):
+                    failures.append(f"{name} {role} {key}: page {listed[role][key]}, "
+                                    f"run.json {recorded[role][key]}")
+    # Every row the page received that it sampled equals trajectory.csv's row of its step, exactly.
+    columns = ("left_q", "left_qdot", "right_q", "right_qdot", "crank_theta", "crank_omega")
+    samples = [shown[name]["last"]] + shown[name]["samples"]
+    for sample in samples:
+        step = int(sample["step"])
+        row = rows[step]
+        if abs(float(row["t"]) - float(sample["t"])) > 1e-12:
+            failures.append(f"{name} step {step}: t page {sample['t']} csv {row['t']}")
+        for column in columns:
+            if float(sample[column]) != float(row[column]):
+                failures.append(f"{name} step {step} {column}: page {sample[column]} csv {row[column]}")
+    # The state topics are read BEST_EFFORT: a lost last window (100 steps) is tolerated.
+    last = int(shown[name]["last"]["step"])
+    if not len(rows) - 1 - 100 <= last <= len(rows) - 1:
+        failures.append(f"{name}: last row on the page is step {last}, the run has {len(rows) - 1}")
+    # Iterations per window as the page counted them from the waveform samples it saw, against
+    # the orchestrator's count (a lost BEST_EFFORT sample can lower the page's by a little; a
+    # late page saw only the windows after it came).
+    mean = run["scheme"]["iterations_per_window_mean"]
+    if name == page["selected"] and kind != "late" and abs(float(page["iterations"]) - mean) > 0.5:
+        failures.append(f"{name}: iterations per window: page {page['iterations']}, run.json {mean}")
+    print(f"ok: {name}: {len(samples)} rows of the page equal trajectory.csv (last: step {last})")
 if failures:
     print("\n".join(failures))
     sys.exit(1)
-print(f"ok: {len(samples)} rows of the page equal trajectory.csv (last: step {page['last']['step']}, "
-      f"left_q {page['last']['left_q']}); participants' host and pid equal run.json")
+print(f"ok ({kind}): the page followed {page['selected']}, stepping {page['stepping_ms']} ms after "
+      "its navigation; 'No run seen yet' shown: " + json.dumps(page["no_runs_shown"]))
 EOF
-      fail "the page's values differ from the run's"
-    echo "screenshot: $screenshot"
-    stop_dashboard
+    fail "the page's values differ from the runs'"
+  echo "screenshot: $screenshot"
+  stop_dashboard
+}
+
+case $case_name in
+  browser | browser_late | browser_several | browser_slow)
+    browser_case "${case_name#browser_}"
     ;;
   late)
     start_work

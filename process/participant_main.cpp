@@ -25,8 +25,8 @@ struct SharedMemoryCleanupAtExit {
 };
 
 // ---- Test hooks: environment variables read here only, never set by kneecosim itself
-// (docs/faults.md#test-hooks-environment-variables). They let the fault-injection suite (tests/faults) drive the
-// real executables into faults that a correct build never produces.
+// (docs/faults.md#test-hooks-environment-variables). They let the fault-injection suite
+// (tests/faults) drive the real executables into faults that a correct build never produces.
 
 /// KNEECOSIM_FAULT_INJECT=ROLE:STEP:nan|inf: after step STEP, the participant of ROLE replaces
 /// the first value of its new state (q, or the crank's theta) by NaN or +Inf and checks it like
@@ -68,21 +68,13 @@ std::optional<FaultInjection> ReadFaultInjection(Role role) {
 }
 
 /// The participant, with the injected fault after one step.
-class FaultInjectingParticipant final : public Participant {
+class FaultInjectingParticipant final : public ForwardingParticipant {
  public:
   FaultInjectingParticipant(std::unique_ptr<Participant> inner, const Scenario& scenario,
                             FaultInjection fault)
-      : inner_(std::move(inner)), step_s_(scenario.cosim.step_s), fault_(fault) {}
-  Role role() const override { return inner_->role(); }
-  std::vector<SampleKey> InitialInputs() const override { return inner_->InitialInputs(); }
-  std::vector<Sample> Initialize(const WaveformStore& inputs) override {
-    return inner_->Initialize(inputs);
-  }
-  std::vector<SampleKey> ConvergedInputs(const WindowSpan& span) const override {
-    return inner_->ConvergedInputs(span);
-  }
+      : ForwardingParticipant(std::move(inner)), step_s_(scenario.cosim.step_s), fault_(fault) {}
   std::vector<Sample> Integrate(const WindowInputs& inputs) override {
-    std::vector<Sample> outputs = inner_->Integrate(inputs);
+    std::vector<Sample> outputs = ForwardingParticipant::Integrate(inputs);
     for (Sample& sample : outputs) {
       const std::int64_t step = StepOf(sample);
       if (step != fault_.step + 1) continue;
@@ -97,7 +89,6 @@ class FaultInjectingParticipant final : public Participant {
   }
 
  private:
-  std::unique_ptr<Participant> inner_;
   double step_s_;
   FaultInjection fault_;
 };

@@ -5,9 +5,11 @@
 /// inside, so the same object runs on the in-process bus and in its own process over DDS and
 /// gives the same bits. It keeps no state between calls but its solver's memory (the steps of
 /// the window being iterated): its state at a window start is its own converged sample there
-/// (an exact restart point, docs/design.md), and every input comes from the WindowInputs it is handed.
+/// (an exact restart point, docs/design.md), and every input comes from the WindowInputs it is
+/// handed.
 
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <utility>
 #include <vector>
@@ -39,6 +41,27 @@ class Participant {
   /// the window's first iteration, replayed in its later ones). Returns the samples of steps
   /// first + 1 .. last.
   virtual std::vector<Sample> Integrate(const WindowInputs& inputs) = 0;
+};
+
+/// A participant that hands everything to another one: the base of wrappers that change only
+/// what Integrate returns (a fault injected by `--fault`, the tests' noisy outputs).
+class ForwardingParticipant : public Participant {
+ public:
+  explicit ForwardingParticipant(std::unique_ptr<Participant> inner) : inner_(std::move(inner)) {}
+  Role role() const override { return inner_->role(); }
+  std::vector<SampleKey> InitialInputs() const override { return inner_->InitialInputs(); }
+  std::vector<Sample> Initialize(const WaveformStore& inputs) override {
+    return inner_->Initialize(inputs);
+  }
+  std::vector<SampleKey> ConvergedInputs(const WindowSpan& span) const override {
+    return inner_->ConvergedInputs(span);
+  }
+  std::vector<Sample> Integrate(const WindowInputs& inputs) override {
+    return inner_->Integrate(inputs);
+  }
+
+ private:
+  std::unique_ptr<Participant> inner_;
 };
 
 /// Throws NumericalError naming the role, step, time and value if any state entry is NaN or Inf.

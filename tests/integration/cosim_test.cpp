@@ -338,20 +338,12 @@ TEST(Waveform, NonConvergenceFailsNamingTheWindowAndEachResidual) {
 
 /// A participant whose outputs carry noise of the given amplitude that changes with every
 /// iteration: what an adaptive integrator that re-chooses its steps in every iteration gave.
-class NoisyParticipant final : public Participant {
+class NoisyParticipant final : public ForwardingParticipant {
  public:
   NoisyParticipant(std::unique_ptr<Participant> inner, double amplitude)
-      : inner_(std::move(inner)), amplitude_(amplitude) {}
-  Role role() const override { return inner_->role(); }
-  std::vector<SampleKey> InitialInputs() const override { return inner_->InitialInputs(); }
-  std::vector<Sample> Initialize(const WaveformStore& inputs) override {
-    return inner_->Initialize(inputs);
-  }
-  std::vector<SampleKey> ConvergedInputs(const WindowSpan& span) const override {
-    return inner_->ConvergedInputs(span);
-  }
+      : ForwardingParticipant(std::move(inner)), amplitude_(amplitude) {}
   std::vector<Sample> Integrate(const WindowInputs& inputs) override {
-    std::vector<Sample> points = inner_->Integrate(inputs);
+    std::vector<Sample> points = ForwardingParticipant::Integrate(inputs);
     const double noise = (inputs.iteration() % 2 == 0 ? 1 : -1) * amplitude_;
     for (Sample& point : points) {
       if (auto* crank = std::get_if<CrankState>(&point)) crank->theta_rad += noise;
@@ -360,7 +352,6 @@ class NoisyParticipant final : public Participant {
   }
 
  private:
-  std::unique_ptr<Participant> inner_;
   double amplitude_;
 };
 

@@ -280,9 +280,11 @@ EOF
     # The watch commands take --security and authenticate with the observer certificate that
     # `security init` wrote: they read a secured run; without it the same command reads nothing.
     scenario="$scenarios/pedaling.toml"
-    # Paced (5x real time: 12 s): unpaced, waveform iteration is through in about 2 s.
+    # Paced at real time (60 s at most; the case stops it with SIGINT once it has read it):
+    # secured discovery of each watch command takes seconds on a loaded machine, and at 5x
+    # (12 s) a loaded CI clone saw the run end before hz had matched.
     short=(--set cosim.t_end=60)
-    run_dds secured --security "$keys" "${secure_join[@]}" --pace 5 &
+    run_dds secured --security "$keys" "${secure_join[@]}" --pace 1 &
     run=$!
     pids+=($!)
     wait_for_text "$work/secured.log" "all joined and matched" 70
@@ -313,9 +315,9 @@ EOF
   watch_discovery_server)
     # A run that discovers through a Discovery Server is watched with --discovery-server.
     scenario="$scenarios/pedaling.toml"
-    # Paced (5x real time: 12 s): unpaced, waveform iteration is through in about 2 s.
+    # Paced at real time (60 s at most; stopped with SIGINT once watched), as observer_watch.
     short=(--set cosim.t_end=60)
-    run_dds ds --discovery-server auto --pace 5 &
+    run_dds ds --discovery-server auto --pace 1 &
     run=$!
     pids+=($!)
     wait_for_text "$work/ds.log" "all joined and matched" 40

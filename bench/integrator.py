@@ -42,6 +42,8 @@ import sys
 import tempfile
 import time
 
+from proc_stat import cpu_counters
+
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CASES = {
     "paper": ("paper", []),
@@ -59,9 +61,8 @@ class Steal:
 
     @staticmethod
     def read():
-        with open("/proc/stat") as stat:
-            fields = [int(x) for x in stat.readline().split()[1:]]
-        return sum(fields), fields[7] if len(fields) > 7 else 0
+        _, total, steal = cpu_counters()
+        return total, steal
 
     def __init__(self):
         self.total, self.steal = Steal.read()

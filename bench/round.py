@@ -33,6 +33,8 @@ import sys
 import tempfile
 import time
 
+from proc_stat import cpu_counters
+
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 run_index = 0
 
@@ -41,12 +43,6 @@ def next_domain():
     global run_index
     run_index += 1
     return str(60 + run_index % 50)
-
-
-def steal_counters():
-    with open("/proc/stat") as stat:
-        fields = [int(x) for x in stat.readline().split()[1:]]
-    return sum(fields), fields[7] if len(fields) > 7 else 0
 
 
 def kneecosim_run(build, scenario, arguments):
@@ -154,7 +150,7 @@ def main():
             t_end + jacobi + ["--dds-transport", "shm", "--domain", next_domain()])))
     limits = [("limit udp", "udp")] + ([("limit shm", "shm")] if args.shm else [])
 
-    total_before, steal_before = steal_counters()
+    _, total_before, steal_before = cpu_counters()
     started = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
     load = os.getloadavg()[0]
     rates = {}
@@ -167,7 +163,7 @@ def main():
                 iterations[label] = summary["scheme"]["iterations_per_window_mean"]
         for label, transport in limits:
             rates.setdefault(label, []).append(limit_run(args.build, args.limit_steps, transport))
-    total_after, steal_after = steal_counters()
+    _, total_after, steal_after = cpu_counters()
     steal = 100.0 * (steal_after - steal_before) / max(1, total_after - total_before)
 
     median = {label: statistics.median(values) for label, values in rates.items()}

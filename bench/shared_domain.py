@@ -27,6 +27,8 @@ import sys
 import tempfile
 import time
 
+from proc_stat import cpu_counters
+
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 domain_index = 0
 
@@ -35,16 +37,6 @@ def next_domain():
     global domain_index
     domain_index += 1
     return str(10 + domain_index % 40)
-
-
-def cpu_counters():
-    """(busy, total, steal) jiffies of all cores."""
-    with open("/proc/stat") as stat:
-        fields = [int(x) for x in stat.readline().split()[1:]]
-    idle = fields[3] + fields[4]
-    steal = fields[7] if len(fields) > 7 else 0
-    total = sum(fields[:8])
-    return total - idle - steal, total, steal
 
 
 def busy_share(seconds):

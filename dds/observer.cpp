@@ -417,21 +417,13 @@ class DiscoveryRecorder final : public fdds::DomainParticipantListener {
 
   void on_subscriber_discovery(fdds::DomainParticipant* participant,
                                rtps::ReaderDiscoveryInfo&& info) override {
-    const rtps::ReaderProxyData& data = info.info;
-    Update(info.status == rtps::ReaderDiscoveryInfo::REMOVED_READER, false, data.guid(),
-           data.topicName().to_string(), data.typeName().to_string(),
-           data.m_qos.m_reliability.kind == fdds::RELIABLE_RELIABILITY_QOS,
-           DurabilityName(data.m_qos.m_durability.kind));
+    Update(info.status == rtps::ReaderDiscoveryInfo::REMOVED_READER, false, info.info);
     if (previous_ != nullptr) previous_->on_subscriber_discovery(participant, std::move(info));
   }
 
   void on_publisher_discovery(fdds::DomainParticipant* participant,
                               rtps::WriterDiscoveryInfo&& info) override {
-    const rtps::WriterProxyData& data = info.info;
-    Update(info.status == rtps::WriterDiscoveryInfo::REMOVED_WRITER, true, data.guid(),
-           data.topicName().to_string(), data.typeName().to_string(),
-           data.m_qos.m_reliability.kind == fdds::RELIABLE_RELIABILITY_QOS,
-           DurabilityName(data.m_qos.m_durability.kind));
+    Update(info.status == rtps::WriterDiscoveryInfo::REMOVED_WRITER, true, info.info);
     if (previous_ != nullptr) previous_->on_publisher_discovery(participant, std::move(info));
   }
 
@@ -447,18 +439,24 @@ class DiscoveryRecorder final : public fdds::DomainParticipantListener {
   }
 
  private:
-  void Update(bool removed, bool writer, const rtps::GUID_t& guid, std::string topic,
-              std::string type_name, bool reliable, std::string durability) {
+  /// A discovered reader's or writer's endpoint (ReaderProxyData or WriterProxyData: the
+  /// fields read here are named alike), added or removed.
+  template <class ProxyData>
+  void Update(bool removed, bool writer, const ProxyData& data) {
     std::ostringstream key;
-    key << guid;
+    key << data.guid();
     std::lock_guard lock(mutex_);
     if (removed) {
       endpoints_.erase(key.str());
       return;
     }
-    endpoints_[key.str()] = DiscoveredEndpoint{writer,           PrefixText(guid.guidPrefix),
-                                               std::move(topic), std::move(type_name),
-                                               reliable,         std::move(durability)};
+    endpoints_[key.str()] =
+        DiscoveredEndpoint{writer,
+                           PrefixText(data.guid().guidPrefix),
+                           data.topicName().to_string(),
+                           data.typeName().to_string(),
+                           data.m_qos.m_reliability.kind == fdds::RELIABLE_RELIABILITY_QOS,
+                           DurabilityName(data.m_qos.m_durability.kind)};
   }
 
   fdds::DomainParticipantListener* previous_ = nullptr;

@@ -339,14 +339,14 @@ class Reader final : public fdds::DataReaderListener {
   const std::string& topic() const { return topic_; }
 
   /// Records each sample's delivery latency in `trace` (KNEECOSIM_ROUND_TRACE).
-  void TraceDelivery(RoundTrace* trace) { trace_ = trace; }
+  void TraceDelivery(RoundTrace* trace) { trace_.store(trace); }
 
   void on_data_available(fdds::DataReader* reader) override {
     Message message;
     fdds::SampleInfo info;
     while (reader->take_next_sample(&message, &info) == ReturnCode_t::RETCODE_OK) {
       if (!info.valid_data) continue;
-      if (trace_ != nullptr) trace_->Delivered(info.source_timestamp.to_ns());
+      if (RoundTrace* trace = trace_.load()) trace->Delivered(info.source_timestamp.to_ns());
       on_sample_(message, WriterIdOf(info));
     }
   }
@@ -368,7 +368,7 @@ class Reader final : public fdds::DataReaderListener {
   std::function<void(const Message&, const WriterId&)> on_sample_;
   std::function<void()> on_change_;
   fdds::Subscriber* subscriber_;
-  RoundTrace* trace_ = nullptr;
+  std::atomic<RoundTrace*> trace_{nullptr};  ///< set by the main thread, read by Fast DDS's
   std::atomic<int> matched_{0};
   MatchedPeers peers_;
   fdds::DataReader* reader_ = nullptr;

@@ -26,6 +26,8 @@
 #include <cerrno>
 #include <cstring>
 #include <ctime>
+#include <fstream>
+#include <iterator>
 #include <system_error>
 
 #include "model/errors.h"
@@ -423,6 +425,20 @@ void ValidateSecurityDir(const fs::path& dir, const std::string& identity) {
     if (fs::file_size(path, error) == 0) {
       throw ConfigError(fmt::format("security folder {}: {} is empty", dir.string(), name));
     }
+  }
+  // The signed permissions carry their XML in clear (S/MIME text). A folder from a `security
+  // init` before the per-run partitions allows the run topics in the default partition only,
+  // and Fast DDS would refuse this build's run-scoped endpoints as if the role could not use
+  // the topic at all.
+  const std::string run_partition = fmt::format("<partition>{}</partition>", kRunPartitions[0]);
+  std::ifstream permissions(dir / "permissions.p7s");
+  const std::string text{std::istreambuf_iterator<char>(permissions), {}};
+  if (text.find(run_partition) == std::string::npos) {
+    throw ConfigError(fmt::format(
+        "security folder {}: permissions.p7s allows no topic in the runs' DDS partitions ({}): "
+        "it was made by an older `kneecosim security init`, before each run had a partition of "
+        "its own ({})",
+        dir.string(), kRunPartitions[0], hint));
   }
 }
 

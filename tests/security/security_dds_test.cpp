@@ -492,8 +492,10 @@ TEST_F(SecureDdsTest, LocalPermissionChecksRefuseWhatTheTableDoesNotGrant) {
   EXPECT_EQ(left_leg.CreateReader(topics::TopicName(topics::TopicId::kAnnounce)).reader, nullptr)
       << "left_leg does not read the announces";
   EXPECT_NE(left_leg.CreateWriter(kLeftLegState).writer, nullptr);
-  // (Fast DDS 2.9 does not check a local endpoint's partitions against the permissions; the
-  // secured runs, in their run's partition, show that the generated partitions allow them.)
+  // (Fast DDS 2.9 checks a local endpoint's partitions against those of every criteria of the
+  // grant, not only the criteria naming its topic: a run-scoped topic in the default partition
+  // passes because the grant's handshake criteria allow it. A folder without the run partitions
+  // is refused: ValidateSecurityDir, security_init_test.)
   EXPECT_NE(left_leg.CreateReader(topics::TopicName(topics::TopicId::kAnnounceAck)).reader,
             nullptr);
   EXPECT_EQ(left_leg.CreateWriter("elsewhere/state").writer, nullptr)

@@ -411,6 +411,22 @@ TEST_F(SecurityInitTest, ValidateSecurityDirNamesTheMissingFile) {
   EXPECT_NE(no_folder.find("nowhere"), std::string::npos) << no_folder;
 }
 
+TEST_F(SecurityInitTest, ValidateSecurityDirRefusesPermissionsWithoutTheRunPartitions) {
+  InitSecurityDir(dir_);
+  // What an older `security init` wrote: the same grants with no <partitions>.
+  std::string permissions = ReadFile(dir_ / "permissions.p7s");
+  for (std::size_t at; (at = permissions.find("<partitions>")) != std::string::npos;) {
+    permissions.erase(at, permissions.find("</partitions>", at) + 13 - at);
+  }
+  fs::remove(dir_ / "permissions.p7s");
+  std::ofstream(dir_ / "permissions.p7s") << permissions;
+  const std::string message = ValidationError(dir_, "crank");
+  EXPECT_NE(message.find("permissions.p7s"), std::string::npos) << message;
+  EXPECT_NE(message.find("kneecosim/run/*"), std::string::npos) << message;
+  EXPECT_NE(message.find("kneecosim security init NEW_FOLDER"), std::string::npos) << message;
+  EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+}
+
 TEST_F(SecurityInitTest, ValidateSecurityDirNamesAnUnreadableFile) {
   if (::geteuid() == 0) GTEST_SKIP() << "root reads files whatever their mode";
   InitSecurityDir(dir_);
